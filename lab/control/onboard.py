@@ -1,0 +1,129 @@
+"""Emulation of the AR.Drone 2.0 onboard controller (thesis 7.1.1; course-simulator facts).
+
+The vehicle accepts four commands: roll ``phi_cmd`` and pitch ``theta_cmd`` [rad], yaw rate
+``r_cmd`` [rad/s] and climb rate ``vz_cmd`` [m/s] (in the lab's frames: positive pitch is
+nose down and accelerates forward, positive roll tilts the thrust towards -y_B). The onboard
+loop runs at 200 Hz on the vehicle's own sensing (attitude, body rates, climb rate):
+
+- roll and pitch: PD on the angle error, torque = J_nominal (w_n^2 e - 2 zeta w_n rate);
+- yaw rate: proportional, torque = J_zz,nominal k_r (r_cmd - r);
+- climb rate: PI, thrust = m_nominal (g + k_p e + k_i int e) / (cos phi cos theta).
+
+It is built from the controller's *model* of the vehicle (nominal mass and inertia, no
+payload). With a heavier vehicle the climb-rate integrator absorbs the extra weight after a
+transient; a CG offset leaves a steady attitude error (a PD loop against a constant
+torque), which the position-level controller has to absorb. Motor forces are saturated at
+the model's rotor limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from lab.control.params import kernel_view, require_finite, require_positive, to_kernel
+from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GAMMA, VP_GRAVITY, VP_J, VP_L, VP_M
+
+# indices of a command vector
+CMD_PHI, CMD_THETA, CMD_YAW_RATE, CMD_VZ = 0, 1, 2, 3
+#: onboard controller state: the climb-rate integral
+ONBOARD_STATE_SIZE = 1
+
+
+@dataclass(frozen=True)
+class OnboardParams:
+    """Gains and command limits of the emulated onboard controller.
+
+    Attributes:
+        tilt_max: roll/pitch command limit [rad] (thesis flight code: 0.26).
+        climb_rate_max: climb-rate command limit [m/s] (1.0).
+        yaw_rate_max: yaw-rate command limit [rad/s] (1.75).
+        omega_att: natural frequency of the roll/pitch loop [rad/s].
+        zeta_att: damping ratio of the roll/pitch loop [-].
+        k_yaw_rate: yaw-rate loop gain [1/s].
+        k_climb: climb-rate proportional gain [1/s].
+        ki_climb: climb-rate integral gain [1/s^2].
+        min_tilt_cos: floor of cos(phi) cos(theta) in the thrust tilt compensation [-].
+    """
+
+    tilt_max: float = 0.26
+    climb_rate_max: float = 1.0
+    yaw_rate_max: float = 1.75
+    omega_att: float = 25.0
+    zeta_att: float = 0.8
+    k_yaw_rate: float = 14.0
+    k_climb: float = 2.5
+    ki_climb: float = 1.5
+    min_tilt_cos: float = 0.5
+
+    def __post_init__(self) -> None:
+        require_finite("onboard", self)
+        require_positive("onboard", self, *(f for f in self.__dataclass_fields__))
+
+    def kernel(self) -> OnboardKernel:  # type: ignore[valid-type]
+        return to_kernel(self, OnboardKernel)
+
+
+OnboardKernel = kernel_view(OnboardParams)
+
+
+@njit(cache=True)
+def clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else (hi if x > hi else x)
+
+
+@njit(cache=True)
+def onboard_step(
+    g: OnboardKernel,  # type: ignore[valid-type]
+    model: np.ndarray,
+    state: np.ndarray,
+    cmd: np.ndarray,
+    euler: np.ndarray,
+    omega_B: np.ndarray,
+    vz: float,
+    dt: float,
+    F_out: np.ndarray,
+) -> None:
+    """One 200 Hz update: commands and onboard sensing in, saturated rotor forces out.
+
+    Args:
+        g: onboard gains and limits (kernel view of :class:`OnboardParams`).
+        model: the controller's packed model of the vehicle (nominal, no payload).
+        state: onboard state (:data:`ONBOARD_STATE_SIZE`), updated in place.
+        cmd: [phi_cmd, theta_cmd, r_cmd, vz_cmd], clipped here to the command limits.
+        euler: measured (phi, theta, psi) [rad].
+        omega_B: measured body rates [rad/s].
+        vz: measured climb rate [m/s] (inertial z).
+        dt: update period [s].
+        F_out: rotor forces F_1..F_4 [N], written.
+    """
+    phi_c = clip(cmd[0], -g.tilt_max, g.tilt_max)
+    theta_c = clip(cmd[1], -g.tilt_max, g.tilt_max)
+    r_c = clip(cmd[2], -g.yaw_rate_max, g.yaw_rate_max)
+    vz_c = clip(cmd[3], -g.climb_rate_max, g.climb_rate_max)
+    m = model[VP_M]
+    Jxx = model[VP_J]
+    Jyy = model[VP_J + 4]
+    Jzz = model[VP_J + 8]
+    kp = g.omega_att * g.omega_att
+    kd = 2.0 * g.zeta_att * g.omega_att
+    tau_x = Jxx * (kp * (phi_c - euler[0]) - kd * omega_B[0])
+    tau_y = Jyy * (kp * (theta_c - euler[1]) - kd * omega_B[1])
+    tau_z = Jzz * g.k_yaw_rate * (r_c - omega_B[2])
+    e_vz = vz_c - vz
+    state[0] += e_vz * dt
+    tilt = np.cos(euler[0]) * np.cos(euler[1])
+    if tilt < g.min_tilt_cos:
+        tilt = g.min_tilt_cos
+    u_F = m * (model[VP_GRAVITY] + g.k_climb * e_vz + g.ki_climb * state[0]) / tilt
+    # invert the allocation of eq. 4.36 with the model's arm length and drag ratio
+    l = model[VP_L]
+    gam = model[VP_GAMMA]
+    a = 0.25 * u_F
+    b = tau_z / (4.0 * gam)
+    F_out[0] = clip(a - 0.5 * tau_y / l + b, model[VP_FMIN], model[VP_FMAX])
+    F_out[1] = clip(a + 0.5 * tau_x / l - b, model[VP_FMIN], model[VP_FMAX])
+    F_out[2] = clip(a + 0.5 * tau_y / l + b, model[VP_FMIN], model[VP_FMAX])
+    F_out[3] = clip(a - 0.5 * tau_x / l - b, model[VP_FMIN], model[VP_FMAX])

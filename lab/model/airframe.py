@@ -1,0 +1,164 @@
+"""Airframes: rotor geometry and limits, drag, and the nominal mass properties.
+
+Parameter files live in ``lab/model/airframes/*.toml``, one vehicle each, with a unit and
+a source on every line. The rotor layout is the "+" of thesis eq. 4.36 (Fig. 2.1):
+rotor 1 on +x_B (front), 2 on +y_B (left), 3 on -x_B (back), 4 on -y_B (right), each at
+distance ``l`` from the geometric centre O_B. Rotors 1 and 3 produce a positive drag
+moment about z_B, 2 and 4 a negative one: ``M_i = +-gamma F_i``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lab.model.errors import ParameterError
+from lab.model.mass_properties import MassProperties
+
+AIRFRAME_DIR = Path(__file__).parent / "airframes"
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """Rotor model of thesis eq. 4.36: F_i = k_f omega_i^2, M_i = gamma F_i.
+
+    Attributes:
+        arm_length: l, rotor centre to geometric centre [m].
+        k_f: thrust constant [N/rpm^2].
+        gamma: drag-moment to thrust ratio k_m / k_f [m].
+        omega_min: lowest propeller speed in flight [rpm].
+        omega_max: highest propeller speed [rpm].
+        motor_tau: first-order lag from commanded to actual rotor thrust [s]; 0 = none.
+    """
+
+    arm_length: float
+    k_f: float
+    gamma: float
+    omega_min: float
+    omega_max: float
+    motor_tau: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("arm_length", "k_f", "gamma", "omega_max"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0.0:
+                raise ParameterError(f"rotor.{name}", value, "must be a finite number > 0")
+        if not np.isfinite(self.omega_min) or self.omega_min < 0.0:
+            raise ParameterError("rotor.omega_min", self.omega_min, "must be >= 0")
+        if self.omega_min >= self.omega_max:
+            raise ParameterError(
+                "rotor.omega_min",
+                self.omega_min,
+                f"must be below rotor.omega_max = {self.omega_max} rpm",
+            )
+        if not np.isfinite(self.motor_tau) or self.motor_tau < 0.0:
+            raise ParameterError("rotor.motor_tau", self.motor_tau, "must be >= 0 s")
+
+    @property
+    def F_min(self) -> float:
+        """Smallest thrust of one rotor in flight [N]."""
+        return self.k_f * self.omega_min**2
+
+    @property
+    def F_max(self) -> float:
+        """Largest thrust of one rotor [N]."""
+        return self.k_f * self.omega_max**2
+
+    def omega_from_thrust(self, F: np.ndarray) -> np.ndarray:
+        """Propeller speed [rpm] that gives thrust ``F`` [N] (F clipped at 0)."""
+        return np.sqrt(np.maximum(np.asarray(F, dtype=float), 0.0) / self.k_f)
+
+    def positions_B(self) -> np.ndarray:
+        """Rotor centres in the body frame [m], rows 1..4 ("+" layout)."""
+        l = self.arm_length
+        return np.array([[l, 0.0, 0.0], [0.0, l, 0.0], [-l, 0.0, 0.0], [0.0, -l, 0.0]])
+
+    def spin_directions(self) -> np.ndarray:
+        """Sign of each rotor's drag moment about z_B (+1 for rotors 1 and 3)."""
+        return np.array([1.0, -1.0, 1.0, -1.0])
+
+    def allocation_matrix(self) -> np.ndarray:
+        """The 4x4 matrix mapping rotor forces (F1..F4) to (u_F, tau_x, tau_y, tau_z) (eq. 4.36)."""
+        l, g = self.arm_length, self.gamma
+        return np.array(
+            [
+                [1.0, 1.0, 1.0, 1.0],
+                [0.0, l, 0.0, -l],
+                [-l, 0.0, l, 0.0],
+                [g, -g, g, -g],
+            ]
+        )
+
+    def wrench_columns(self) -> np.ndarray:
+        """The 6x4 matrix [g_1 ... g_4] of eq. 4.37 (body-frame force and torque per rotor)."""
+        G = np.zeros((6, 4))
+        G[2, :] = 1.0
+        G[3:, :] = self.allocation_matrix()[1:, :]
+        return G
+
+
+@dataclass(frozen=True)
+class Airframe:
+    """A quadrotor airframe: nominal mass properties, rotors, drag and attachment points.
+
+    Attributes:
+        name: display name.
+        source: where the numbers come from.
+        mass: nominal mass properties without payload.
+        rotor: the rotor model and limits.
+        drag_B: linear drag coefficients on the body-frame velocity [N/(m/s)].
+        legs: named attachment points in the body frame [m].
+    """
+
+    name: str
+    source: str
+    mass: MassProperties
+    rotor: Rotor
+    drag_B: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    legs: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+
+    def leg(self, name: str) -> np.ndarray:
+        """The attachment point ``name`` in the body frame [m]."""
+        if name not in self.legs:
+            raise ParameterError(
+                "leg", name, f"unknown attachment point; this airframe has {sorted(self.legs)}"
+            )
+        return np.array(self.legs[name], dtype=float)
+
+
+def available_airframes() -> list[str]:
+    """Names of the airframe parameter files shipped with the lab."""
+    return sorted(p.stem for p in AIRFRAME_DIR.glob("*.toml"))
+
+
+def load_airframe(name_or_path: str | Path = "ardrone2") -> Airframe:
+    """Read an airframe parameter file by name (``"ardrone2"``) or path."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = AIRFRAME_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        raise ParameterError(
+            "airframe", str(name_or_path), f"no such airframe; choose from {available_airframes()}"
+        )
+    with path.open("rb") as fh:
+        data = tomllib.load(fh)
+    try:
+        mass = MassProperties.from_cg_inertia(
+            data["mass"]["m"], data["mass"].get("r_off", (0.0, 0.0, 0.0)), data["mass"]["J_cg"]
+        )
+        rotor = Rotor(**data["rotor"])
+        drag = np.array(data.get("drag", {}).get("linear_B", (0.0, 0.0, 0.0)), dtype=float)
+        legs = {k: tuple(float(x) for x in v) for k, v in data.get("legs", {}).items()}
+        return Airframe(
+            name=data["name"],
+            source=data.get("source", ""),
+            mass=mass,
+            rotor=rotor,
+            drag_B=drag,
+            legs=legs,
+        )
+    except KeyError as exc:
+        raise ParameterError(str(path), exc.args[0], "missing key in airframe file") from None

@@ -1,0 +1,264 @@
+"""Rigid-body dynamics of a quadrotor with offset CG and full inertia (thesis eqs. 4.33-4.41).
+
+State (eq. 4.39), 12 numbers::
+
+    x = [r_I (3), Euler (phi, theta, psi) (3), v_B (3), omega_B (3)]
+
+- ``r_I``: position of the geometric centre O_B in F_I [m];
+- Euler angles Z-Y-X [rad] (see :mod:`lab.model.rotation`);
+- ``v_B``: velocity of O_B, body components [m/s];
+- ``omega_B``: angular velocity of F_B relative to F_I, body components [rad/s].
+
+Equations: r_dot_I = C_IB v_B (4.13), Euler_dot = S^-1 omega_B (4.14) and, with
+nu = [v_B; omega_B],
+
+    M nu_dot = nu^xT M nu + f_g + sum_i g_i u_i + f_ext          (4.33, 4.37)
+
+where M is the 6x6 mass matrix of eq. 4.32, f_g the gravity wrench about O_B (4.34-4.35),
+g_i the rotor wrench columns (4.36) and u_i = F_i the rotor forces. ``f_ext`` collects what
+the thesis leaves out but a lab needs: linear rotor drag and an external force/torque input
+(a suspended payload, wind, a push), all as a body-frame wrench about O_B.
+
+The functions marked ``@njit`` are the simulator's truth. They avoid allocations so that the
+loop runs far faster than real time. The vehicle is passed as a flat array (see
+:func:`pack_vehicle`) so that the compiled loop can switch vehicles at events.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from lab.model.mass_properties import MassProperties
+
+#: standard gravity [m/s^2]
+G_EARTH = 9.81
+
+# ---- layout of the packed vehicle array (see pack_vehicle) ----
+VP_M = 0  # mass [kg]
+VP_R = 1  # r_off, 3 entries [m]
+VP_J = 4  # J about O_B, 9 entries row-major [kg m^2]
+VP_MINV = 13  # inverse of the 6x6 mass matrix, 36 entries row-major
+VP_L = 49  # arm length [m]
+VP_GAMMA = 50  # drag-moment ratio [m]
+VP_DRAG = 51  # linear drag on v_B, 3 entries [N/(m/s)]
+VP_FMIN = 54  # rotor thrust limits [N]
+VP_FMAX = 55
+VP_TAU_MOTOR = 56  # rotor lag [s]
+VP_GRAVITY = 57  # gravity [m/s^2]
+VP_SIZE = 58
+
+
+def pack_vehicle(
+    mass: MassProperties,
+    arm_length: float,
+    gamma: float,
+    drag_B: np.ndarray | None = None,
+    F_min: float = 0.0,
+    F_max: float = np.inf,
+    motor_tau: float = 0.0,
+    gravity: float = G_EARTH,
+) -> np.ndarray:
+    """Pack mass properties, rotor geometry and limits into the array the loop reads."""
+    P = np.zeros(VP_SIZE)
+    P[VP_M] = mass.m
+    P[VP_R : VP_R + 3] = mass.r_off
+    P[VP_J : VP_J + 9] = mass.J.ravel()
+    P[VP_MINV : VP_MINV + 36] = np.linalg.inv(mass.mass_matrix()).ravel()
+    P[VP_L] = arm_length
+    P[VP_GAMMA] = gamma
+    P[VP_DRAG : VP_DRAG + 3] = np.zeros(3) if drag_B is None else drag_B
+    P[VP_FMIN] = F_min
+    P[VP_FMAX] = F_max
+    P[VP_TAU_MOTOR] = motor_tau
+    P[VP_GRAVITY] = gravity
+    return P
+
+
+@njit(cache=True)
+def derivative(
+    x: np.ndarray, F: np.ndarray, P: np.ndarray, ext_B: np.ndarray, out: np.ndarray
+) -> None:
+    """Write x_dot into ``out`` for rotor forces ``F`` (4) [N] and external wrench ``ext_B``.
+
+    Args:
+        x: state (12), see the module docstring.
+        F: rotor forces F_1..F_4 [N] (the thesis's u_i).
+        P: packed vehicle (:func:`pack_vehicle`).
+        ext_B: external wrench about O_B in body components, [force (3) N, torque (3) N m].
+        out: 12 entries, overwritten with x_dot.
+    """
+    phi, th, psi = x[3], x[4], x[5]
+    u, v, w = x[6], x[7], x[8]
+    p, q, r = x[9], x[10], x[11]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(th), np.sin(th)
+    cp, sp = np.cos(psi), np.sin(psi)
+    # C_BI (eq. 4.6 as printed); rows are the body axes in inertial components
+    c00 = ct * cp
+    c01 = ct * sp
+    c02 = -st
+    c10 = sf * st * cp - cf * sp
+    c11 = sf * st * sp + cf * cp
+    c12 = sf * ct
+    c20 = cf * st * cp + sf * sp
+    c21 = cf * st * sp - sf * cp
+    c22 = cf * ct
+    # kinematics: r_dot_I = C_IB v_B = C_BI^T v_B (4.13)
+    out[0] = c00 * u + c10 * v + c20 * w
+    out[1] = c01 * u + c11 * v + c21 * w
+    out[2] = c02 * u + c12 * v + c22 * w
+    # Euler rates (4.14), S^-1 of eq. 4.8
+    tt = st / ct
+    out[3] = p + sf * tt * q + cf * tt * r
+    out[4] = cf * q - sf * r
+    out[5] = (sf * q + cf * r) / ct
+
+    m = P[VP_M]
+    rx, ry, rz = P[VP_R], P[VP_R + 1], P[VP_R + 2]
+    J = P[VP_J : VP_J + 9]
+    g = P[VP_GRAVITY]
+    # momenta about O_B (4.20, 4.23): p_lin = m (v - r x w), h = m r x v + J w
+    pl0 = m * (u - (ry * r - rz * q))
+    pl1 = m * (v - (rz * p - rx * r))
+    pl2 = m * (w - (rx * q - ry * p))
+    h0 = m * (ry * w - rz * v) + J[0] * p + J[1] * q + J[2] * r
+    h1 = m * (rz * u - rx * w) + J[3] * p + J[4] * q + J[5] * r
+    h2 = m * (rx * v - ry * u) + J[6] * p + J[7] * q + J[8] * r
+    # nu^xT M nu = -[w x p_lin ; v x p_lin + w x h]
+    b0 = -(q * pl2 - r * pl1)
+    b1 = -(r * pl0 - p * pl2)
+    b2 = -(p * pl1 - q * pl0)
+    b3 = -(v * pl2 - w * pl1) - (q * h2 - r * h1)
+    b4 = -(w * pl0 - u * pl2) - (r * h0 - p * h2)
+    b5 = -(u * pl1 - v * pl0) - (p * h1 - q * h0)
+    # gravity (4.34-4.35): F_gB = C_BI [0, 0, -m g], torque r_off x F_gB
+    fg0 = -m * g * c02
+    fg1 = -m * g * c12
+    fg2 = -m * g * c22
+    b0 += fg0
+    b1 += fg1
+    b2 += fg2
+    b3 += ry * fg2 - rz * fg1
+    b4 += rz * fg0 - rx * fg2
+    b5 += rx * fg1 - ry * fg0
+    # rotor wrench (4.36): thrust along z_B, "+" layout
+    l = P[VP_L]
+    gam = P[VP_GAMMA]
+    b2 += F[0] + F[1] + F[2] + F[3]
+    b3 += l * (F[1] - F[3])
+    b4 += l * (F[2] - F[0])
+    b5 += gam * (F[0] - F[1] + F[2] - F[3])
+    # linear rotor drag (acts at O_B) and the external wrench
+    b0 += -P[VP_DRAG] * u + ext_B[0]
+    b1 += -P[VP_DRAG + 1] * v + ext_B[1]
+    b2 += -P[VP_DRAG + 2] * w + ext_B[2]
+    b3 += ext_B[3]
+    b4 += ext_B[4]
+    b5 += ext_B[5]
+    # nu_dot = M^-1 (...)
+    Mi = P[VP_MINV : VP_MINV + 36]
+    for i in range(6):
+        k = 6 * i
+        out[6 + i] = (
+            Mi[k] * b0
+            + Mi[k + 1] * b1
+            + Mi[k + 2] * b2
+            + Mi[k + 3] * b3
+            + Mi[k + 4] * b4
+            + Mi[k + 5] * b5
+        )
+
+
+@njit(cache=True)
+def rk4_step(
+    x: np.ndarray,
+    F: np.ndarray,
+    P: np.ndarray,
+    ext_B: np.ndarray,
+    dt: float,
+    work: np.ndarray,
+) -> None:
+    """Advance ``x`` in place by one classical Runge-Kutta step of ``dt`` seconds.
+
+    Rotor forces and the external wrench are held constant over the step (zero-order hold).
+    ``work`` is a (5, n) scratch array with n = len(x).
+    """
+    n = x.shape[0]
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    derivative(x, F, P, ext_B, k1)
+    for i in range(n):
+        xt[i] = x[i] + 0.5 * dt * k1[i]
+    derivative(xt, F, P, ext_B, k2)
+    for i in range(n):
+        xt[i] = x[i] + 0.5 * dt * k2[i]
+    derivative(xt, F, P, ext_B, k3)
+    for i in range(n):
+        xt[i] = x[i] + dt * k3[i]
+    derivative(xt, F, P, ext_B, k4)
+    for i in range(n):
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+# ---------------------------------------------------------------- Python-facing helpers
+def state_derivative(
+    x: np.ndarray,
+    forces: np.ndarray,
+    mass: MassProperties,
+    arm_length: float,
+    gamma: float,
+    gravity: float = G_EARTH,
+    ext_B: np.ndarray | None = None,
+    drag_B: np.ndarray | None = None,
+) -> np.ndarray:
+    """x_dot of eq. 4.40 (plus optional drag and external wrench), as a new array."""
+    P = pack_vehicle(mass, arm_length, gamma, drag_B=drag_B, gravity=gravity)
+    out = np.zeros(12)
+    ext = np.zeros(6) if ext_B is None else np.asarray(ext_B, dtype=float)
+    derivative(np.asarray(x, dtype=float), np.asarray(forces, dtype=float), P, ext, out)
+    return out
+
+
+def control_affine_fields(
+    x: np.ndarray,
+    mass: MassProperties,
+    arm_length: float,
+    gamma: float,
+    gravity: float = G_EARTH,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The drift f_0(x) and input fields f_1..f_4(x) of eq. 4.41.
+
+    Returns:
+        ``(f0, F)`` with f0 of shape (12,) and F of shape (12, 4), so that
+        ``x_dot = f0 + F @ u`` for rotor forces u (no drag, no external wrench).
+    """
+    f0 = state_derivative(x, np.zeros(4), mass, arm_length, gamma, gravity)
+    fields = np.zeros((12, 4))
+    for i in range(4):
+        e = np.zeros(4)
+        e[i] = 1.0
+        fields[:, i] = state_derivative(x, e, mass, arm_length, gamma, gravity) - f0
+    return f0, fields
+
+
+def kinetic_energy(x: np.ndarray, mass: MassProperties) -> float:
+    """T = 1/2 nu^T M nu [J] (the rigid body's kinetic energy about O_B)."""
+    nu = np.asarray(x, dtype=float)[6:12]
+    return 0.5 * float(nu @ mass.mass_matrix() @ nu)
+
+
+def momenta_inertial(x: np.ndarray, mass: MassProperties) -> tuple[np.ndarray, np.ndarray]:
+    """Linear momentum and angular momentum about the inertial origin, F_I components.
+
+    p = m (v - r_off x w) (4.20) and h_O = m r_off x v + J w (4.23) are body-frame momenta
+    about O_B; the angular momentum about the inertial origin adds r_I x p.
+    """
+    from lab.model.rotation import C_IB
+
+    x = np.asarray(x, dtype=float)
+    v, w = x[6:9], x[9:12]
+    p_B = mass.m * (v - np.cross(mass.r_off, w))
+    h_B = mass.m * np.cross(mass.r_off, v) + mass.J @ w
+    C = C_IB(x[3], x[4], x[5])
+    p_I = C @ p_B
+    return p_I, C @ h_B + np.cross(x[0:3], p_I)

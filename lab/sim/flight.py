@@ -1,0 +1,218 @@
+"""A flight: a scenario turned into arrays and flown by the compiled loop.
+
+``Flight`` owns the state of one flight (truth, rotor forces, controller states, clocks,
+sensor buffer). :meth:`Flight.advance` flies the next stretch and can be called again and
+again (the browser app flies in chunks of a few milliseconds); :func:`simulate` flies a
+scenario to its end and returns a :class:`~lab.sim.result.Result`.
+
+Truth and model stay apart: the truth phases are packed from the scenario's true mass
+properties and payload events, the controllers' model from ``Scenario.model`` alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lab.control.baseline import BASELINE_STATE_SIZE
+from lab.control.onboard import ONBOARD_STATE_SIZE
+from lab.model.dynamics import pack_vehicle
+from lab.model.equilibrium import hover_trim, require_hover
+from lab.model.mass_properties import MassProperties
+from lab.sim import kernel as K
+from lab.sim.events import Push
+from lab.sim.result import Result, signal_names
+from lab.sim.scenario import Scenario
+from lab.sim.sensors import NoiseStream
+
+_STACKS = {"motors": K.STACK_MOTORS, "baseline": K.STACK_BASELINE}
+
+
+def _count_multiples(k0: int, k1: int, every: int) -> int:
+    """Number of multiples of ``every`` in [k0, k1)."""
+    return -(-k1 // every) - (-(-k0 // every))
+
+
+class Flight:
+    """One flight in progress.
+
+    Args:
+        scenario: what to fly.
+        check_hover: refuse a truth or model that the rotors cannot hold in hover
+            (:class:`~lab.model.errors.InfeasibleHoverError`); off for crash demos.
+    """
+
+    def __init__(self, scenario: Scenario, check_hover: bool = True) -> None:
+        self.scenario = sc = scenario
+        rot = sc.airframe.rotor
+        self.dt = sc.rates.dt
+        self.n_total = round(sc.duration / self.dt)
+        self.sensor_every = sc.rates.every(sc.sensor.rate, "sensor")
+        self.onboard_every = sc.rates.every(sc.rates.onboard, "onboard")
+        self.log_every = sc.rates.every(sc.rates.log, "log")
+        self.outer_period = sc.rates.dynamics / sc.rates.outer
+        self.latency_samples = round(sc.sensor.latency * sc.sensor.rate)
+        self.stack = _STACKS[sc.controller]
+        if check_hover and sc.controller != "motors":
+            for _t0, mp, _ in sc.truth_phases():
+                require_hover(mp, rot, sc.gravity)
+            require_hover(sc.model, rot, sc.gravity)
+        phases = sc.truth_phases()
+        self.phase_info = phases
+        self.phases = np.array([self._pack(mp) for _, mp, _ in phases])
+        self.phase_steps = np.array([round(t0 / self.dt) for t0, _, _ in phases], dtype=np.int64)
+        self.pulses = np.array(
+            [
+                [
+                    round(e.t / self.dt),
+                    round((e.t + e.duration) / self.dt),
+                    *e.force_I,
+                    *e.torque_B,
+                ]
+                for e in sc.events
+                if isinstance(e, Push)
+            ],
+            dtype=float,
+        ).reshape(-1, 8)
+        self.model = pack_vehicle(
+            sc.model, rot.arm_length, rot.gamma, None, rot.F_min, rot.F_max, 0.0, sc.gravity
+        )
+        self.onboard_k = sc.onboard.kernel()
+        self.baseline_k = sc.baseline.kernel()
+        self.fixed_forces = np.asarray(sc.fixed_forces, dtype=float)
+        self.bounds = sc.volume.as_array()
+        self._noise = NoiseStream(sc.sensor, sc.seed)
+        self.reset_state()
+
+    # ------------------------------------------------------------------ state
+    def _pack(self, mp: MassProperties) -> np.ndarray:
+        sc = self.scenario
+        rot = sc.airframe.rotor
+        return pack_vehicle(
+            mp, rot.arm_length, rot.gamma, sc.airframe.drag_B, rot.F_min, rot.F_max,
+            rot.motor_tau, sc.gravity,
+        )  # fmt: skip
+
+    def reset_state(self) -> None:
+        """Put the flight back at t = 0 (same seed, same noise)."""
+        sc = self.scenario
+        init = sc.initial
+        pos = (
+            sc.reference.initial_position()
+            if init.position_I is None
+            else np.asarray(init.position_I)
+        )
+        self.x = np.concatenate([pos, init.euler, init.velocity_B, init.omega_B]).astype(float)
+        trim = hover_trim(sc.truth, sc.airframe.rotor, sc.gravity)
+        start = self.fixed_forces if sc.controller == "motors" else trim.forces
+        self.F_cmd = np.array(start, dtype=float)
+        self.F_act = np.array(start, dtype=float)
+        self.clock = np.zeros(K.CLK_SIZE, dtype=np.int64)
+        self.clock[K.CLK_STOP] = K.STOP_RUNNING
+        n_buf = self.latency_samples + 2
+        self.meas_buf = np.zeros((n_buf, 12))
+        K.sense(self.x, np.zeros(12), self.meas_buf[0])
+        self.meas_buf[:] = self.meas_buf[0]
+        self.ob_state = np.zeros(ONBOARD_STATE_SIZE)
+        self.bl_state = np.zeros(BASELINE_STATE_SIZE)
+        self.cmd = np.zeros(4)
+        self._noise = NoiseStream(sc.sensor, sc.seed)
+        self._logs: list[tuple[np.ndarray, ...]] = []
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return float(self.clock[K.CLK_STEP] * self.dt)
+
+    @property
+    def stop_code(self) -> int:
+        return int(self.clock[K.CLK_STOP])
+
+    @property
+    def running(self) -> bool:
+        return self.stop_code == K.STOP_RUNNING and self.clock[K.CLK_STEP] < self.n_total
+
+    @property
+    def payloads(self) -> tuple[str, ...]:
+        """Names of the payloads attached to the truth now."""
+        return self.phase_info[int(self.clock[K.CLK_PHASE])][2]
+
+    def truth_now(self) -> MassProperties:
+        """True mass properties now (for display; controllers never see this)."""
+        return self.phase_info[int(self.clock[K.CLK_PHASE])][1]
+
+    # ------------------------------------------------------------------ flying
+    def advance(self, seconds: float | None = None) -> int:
+        """Fly the next ``seconds`` (default: to the end); return the number of steps flown."""
+        k0 = int(self.clock[K.CLK_STEP])
+        remaining = self.n_total - k0
+        n = remaining if seconds is None else min(remaining, round(seconds / self.dt))
+        if n <= 0 or self.stop_code != K.STOP_RUNNING:
+            return 0
+        k1 = k0 + n
+        t = np.arange(k0, k1) * self.dt
+        ref = np.ascontiguousarray(self.scenario.reference.sample(t))
+        noise = self._noise.draw(_count_multiples(k0, k1, self.sensor_every))
+        n_log = _count_multiples(k0, k1, self.log_every)
+        logs = (
+            np.zeros(n_log),
+            np.zeros((n_log, 12)),
+            np.zeros((n_log, 12)),
+            np.zeros((n_log, 7)),
+            np.zeros((n_log, 4)),
+            np.zeros((n_log, 4)),
+            np.zeros((n_log, K.N_SIGNALS)),
+        )
+        written = K.advance(
+            n, self.dt, self.x, self.F_cmd, self.F_act, self.clock, self.phases,
+            self.phase_steps, self.pulses, self.model, self.stack, self.onboard_k,
+            self.baseline_k, self.fixed_forces, self.sensor_every, self.onboard_every,
+            self.outer_period, self.latency_samples, ref, noise, self.meas_buf,
+            self.ob_state, self.bl_state, self.cmd, self.bounds, self.log_every, *logs,
+        )  # fmt: skip
+        self._logs.append(tuple(a[:written] for a in logs))
+        if self.clock[K.CLK_STEP] >= self.n_total and self.stop_code == K.STOP_RUNNING:
+            self.clock[K.CLK_STOP] = K.STOP_DONE
+        return int(self.clock[K.CLK_STEP]) - k0
+
+    def result(self) -> Result:
+        """The recorded flight so far."""
+        parts = list(zip(*self._logs, strict=True)) if self._logs else [[np.zeros(0)]] * 7
+        cat = [np.concatenate(p) if len(p) else np.zeros(0) for p in parts]
+        code = self.stop_code
+        return Result(
+            scenario=self.scenario,
+            t=cat[0],
+            x=cat[1].reshape(-1, 12),
+            meas=cat[2].reshape(-1, 12),
+            ref=cat[3].reshape(-1, 7),
+            cmd=cat[4].reshape(-1, 4),
+            forces=cat[5].reshape(-1, 4),
+            signals=cat[6].reshape(-1, K.N_SIGNALS),
+            signal_names=signal_names(self.scenario.controller),
+            stop_code=code,
+            stop_reason=K.STOP_REASONS.get(code, "running"),
+            t_final=self.t,
+            final_state=self.x.copy(),
+        )
+
+
+def simulate(scenario: Scenario, check_hover: bool = True) -> Result:
+    """Fly ``scenario`` to its end (or until it stops) and return the result."""
+    flight = Flight(scenario, check_hover=check_hover)
+    flight.advance()
+    return flight.result()
+
+
+def realtime_factor(scenario: Scenario, repeats: int = 5) -> float:
+    """Median simulated seconds per wall-clock second over ``repeats`` flights."""
+    import time
+
+    simulate(scenario)  # compile / warm up
+    factors = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        res = simulate(scenario)
+        factors.append(res.t_final / (time.perf_counter() - t0))
+    return float(np.median(factors)) if factors else math.nan

@@ -1,0 +1,167 @@
+"""The record of a flight: time series, named internal signals, stop reason, metrics."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from lab.sim.scenario import Scenario
+
+STATE_NAMES = (
+    "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
+)  # fmt: skip
+MEAS_NAMES = (
+    "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
+)  # fmt: skip
+REF_NAMES = ("x_des", "y_des", "z_des", "vx_des", "vy_des", "vz_des", "psi_des")
+CMD_NAMES = ("phi_cmd", "theta_cmd", "yaw_rate_cmd", "vz_cmd")
+FORCE_NAMES = ("F1", "F2", "F3", "F4")
+
+
+def signal_names(controller: str) -> tuple[str, ...]:
+    """Names of the logged internal signals of a controller stack."""
+    if controller == "baseline":
+        return ("acc_x_meas", "acc_y_meas", "acc_z_meas")
+    return ()
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """A flown flight.
+
+    Attributes:
+        scenario: what was flown.
+        t: log times [s], shape (N,).
+        x: truth state (N, 12): position_I, Euler, velocity_B, omega_B.
+        meas: the latest motion-capture sample (N, 12): position_I, Euler, velocity_I,
+            omega_B (what the controllers saw, before latency).
+        ref: reference (N, 7): position_I, velocity_I, psi.
+        cmd: commands to the onboard controller (N, 4): phi, theta, yaw rate, climb rate.
+        forces: actual rotor forces (N, 4) [N].
+        signals: internal controller signals (N, n), named by ``signal_names``.
+        signal_names: names of the used signal columns.
+        stop_code: see :data:`lab.sim.kernel.STOP_REASONS`.
+        stop_reason: the reason in words.
+        t_final: time the flight ended [s].
+        final_state: truth state at t_final (12).
+    """
+
+    scenario: Scenario
+    t: np.ndarray
+    x: np.ndarray
+    meas: np.ndarray
+    ref: np.ndarray
+    cmd: np.ndarray
+    forces: np.ndarray
+    signals: np.ndarray
+    signal_names: tuple[str, ...]
+    stop_code: int
+    stop_reason: str
+    t_final: float
+    final_state: np.ndarray
+
+    @property
+    def completed(self) -> bool:
+        """Whether the flight ran its whole duration."""
+        return self.stop_code == 0
+
+    def signal(self, name: str) -> np.ndarray:
+        """The internal signal ``name`` over time."""
+        return self.signals[:, self.signal_names.index(name)]
+
+    def _window(self, t0: float, t1: float | None) -> np.ndarray:
+        t1 = self.t[-1] + 1.0 if t1 is None else t1
+        return (self.t >= t0 - 1e-12) & (self.t < t1 - 1e-12)
+
+    def position_error(self) -> np.ndarray:
+        """|r_des - r| at each log time [m] (truth position)."""
+        return np.linalg.norm(self.ref[:, :3] - self.x[:, :3], axis=1)
+
+    def mean_position_error(self, t0: float = 0.0, t1: float | None = None) -> float:
+        """Eq. 7.7: mean Euclidean position error over [t0, t1) [m]."""
+        sel = self._window(t0, t1)
+        return float(np.mean(self.position_error()[sel])) if np.any(sel) else float("nan")
+
+    def cost(self, t0: float = 0.0, t1: float | None = None) -> float:
+        """Eq. 7.9: mean of 3 |r_des - y| + |u| over [t0, t1), u the command vector."""
+        sel = self._window(t0, t1)
+        if not np.any(sel):
+            return float("nan")
+        u = np.linalg.norm(self.cmd[sel], axis=1)
+        return float(np.mean(3.0 * self.position_error()[sel] + u))
+
+    def metrics(self, t0: float = 0.0, t1: float | None = None) -> dict[str, float]:
+        """The standard metrics over a window."""
+        return {
+            "mean_error_m": self.mean_position_error(t0, t1),
+            "cost_7_9": self.cost(t0, t1),
+            "max_error_m": float(np.max(self.position_error()[self._window(t0, t1)]))
+            if len(self.t)
+            else float("nan"),
+        }
+
+    def final_state_dict(self) -> dict[str, list[float]]:
+        s = self.final_state
+        return {
+            "position_I": s[0:3].tolist(),
+            "euler": s[3:6].tolist(),
+            "velocity_B": s[6:9].tolist(),
+            "omega_B": s[9:12].tolist(),
+        }
+
+    def summary(self) -> dict[str, object]:
+        """The JSON summary: stop reason, final state, metrics, what was flown."""
+        sc = self.scenario
+        return {
+            "scenario": sc.name,
+            "controller": sc.controller,
+            "stop_reason": self.stop_reason,
+            "stop_code": self.stop_code,
+            "completed": self.completed,
+            "t_final": self.t_final,
+            "final_state": self.final_state_dict(),
+            "metrics": self.metrics(),
+            "truth_mass_t0": sc.truth.as_dict(),
+            "model_mass": sc.model.as_dict(),
+            "reference": sc.reference.describe(),
+            "events": [e.describe() for e in sc.events],
+            "seed": sc.seed,
+        }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every time series as named columns."""
+        cols: dict[str, np.ndarray] = {"t": self.t}
+        for i, n in enumerate(STATE_NAMES):
+            cols[f"true_{n}"] = self.x[:, i]
+        for i, n in enumerate(MEAS_NAMES):
+            cols[f"meas_{n}"] = self.meas[:, i]
+        for i, n in enumerate(REF_NAMES):
+            cols[n] = self.ref[:, i]
+        for i, n in enumerate(CMD_NAMES):
+            cols[n] = self.cmd[:, i]
+        for i, n in enumerate(FORCE_NAMES):
+            cols[n] = self.forces[:, i]
+        for i, n in enumerate(self.signal_names):
+            cols[n] = self.signals[:, i]
+        return cols
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write every time series as CSV (one row per log sample)."""
+        cols = self.columns()
+        with Path(path).open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols.keys())
+            w.writerows(np.column_stack(list(cols.values())).tolist())
+
+    def to_json(self, path: str | Path, include_series: bool = False) -> None:
+        """Write the summary (and optionally the time series) as JSON."""
+        data = self.summary()
+        if include_series:
+            data["series"] = {k: v.tolist() for k, v in self.columns().items()}
+        Path(path).write_text(json.dumps(data, indent=2))

@@ -1,0 +1,227 @@
+"""A scenario: everything needed to fly one flight, and nothing that depends on the run.
+
+truth vehicle + controllers' model + controller stack + reference + events + duration +
+rates + sensor + seed. Build one in Python, or read one from a TOML file
+(:mod:`lab.sim.scenario_file`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lab.control.baseline import BaselineParams
+from lab.control.onboard import OnboardParams
+from lab.model.airframe import Airframe, load_airframe
+from lab.model.dynamics import G_EARTH
+from lab.model.errors import ParameterError
+from lab.model.mass_properties import MassProperties
+from lab.sim.events import Attach, Detach, Event, Push
+from lab.sim.reference import Hold, Reference
+from lab.sim.sensors import SensorParams
+
+#: controller stacks a scenario can name
+CONTROLLERS = ("baseline", "motors")
+
+
+@dataclass(frozen=True)
+class Rates:
+    """Loop rates [Hz] (thesis hardware: Vicon 200 Hz, commands 70 Hz).
+
+    Attributes:
+        dynamics: integration rate of the truth (RK4) [Hz].
+        onboard: onboard attitude/climb-rate controller [Hz].
+        outer: position-level controllers (baseline, L1) [Hz].
+        log: rate of the recorded time series [Hz].
+    """
+
+    dynamics: float = 1000.0
+    onboard: float = 200.0
+    outer: float = 70.0
+    log: float = 200.0
+
+    def __post_init__(self) -> None:
+        for name in ("dynamics", "onboard", "outer", "log"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
+                raise ParameterError(f"rates.{name}", value, "must be a finite rate > 0 Hz")
+        if self.dynamics < 200.0:
+            raise ParameterError(
+                "rates.dynamics",
+                self.dynamics,
+                "the time step 1/rate is too large for the integrator: the onboard attitude "
+                "loop (about 25 rad/s) needs at least 200 Hz (1 kHz recommended)",
+            )
+        for name in ("onboard", "outer", "log"):
+            if getattr(self, name) > self.dynamics:
+                raise ParameterError(
+                    f"rates.{name}", getattr(self, name), "cannot exceed rates.dynamics"
+                )
+
+    @property
+    def dt(self) -> float:
+        """Integration step [s]."""
+        return 1.0 / self.dynamics
+
+    def every(self, rate: float, name: str) -> int:
+        """Whole number of dynamics steps per period of ``rate``."""
+        n = self.dynamics / rate
+        if abs(n - round(n)) > 1e-9:
+            raise ParameterError(
+                f"rates.{name}", rate, f"must divide rates.dynamics = {self.dynamics} Hz exactly"
+            )
+        return round(n)
+
+
+@dataclass(frozen=True)
+class FlightVolume:
+    """Where a flight may go before it is stopped, and what counts as lost control.
+
+    Attributes:
+        ground_z: the floor [m] (inertial z).
+        xy_max: half-width of the safety net in x and y [m].
+        z_max: ceiling [m].
+        speed_max: speed that counts as divergence [m/s].
+        rate_max: rotation rate that counts as divergence [rad/s].
+        pitch_max: pitch magnitude that counts as the Euler singularity [rad].
+    """
+
+    ground_z: float = 0.0
+    xy_max: float = 20.0
+    z_max: float = 20.0
+    speed_max: float = 30.0
+    rate_max: float = 60.0
+    pitch_max: float = math.radians(80.0)
+
+    def as_array(self) -> np.ndarray:
+        return np.array(
+            [self.ground_z, self.xy_max, self.z_max, self.speed_max, self.rate_max, self.pitch_max]
+        )
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial truth state (defaults: at rest at the reference start)."""
+
+    position_I: tuple[float, float, float] | None = None
+    euler: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    velocity_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    omega_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One flight, fully specified.
+
+    Attributes:
+        name: short name.
+        airframe: the vehicle (rotors, drag, nominal mass properties).
+        truth_mass: the **true** mass properties at t = 0 (default: the airframe's nominal).
+        model_mass: what the **controllers believe** (default: the airframe's nominal,
+            no payload). Truth and model are always separate objects.
+        controller: the stack, one of :data:`CONTROLLERS`.
+        reference: the desired position and heading over time.
+        duration: flight time [s].
+        events: payloads attached or dropped, pushes.
+        rates: loop rates.
+        sensor: motion-capture noise and latency.
+        seed: seed of the sensor noise.
+        onboard: onboard-controller gains and command limits.
+        baseline: baseline-controller gains.
+        fixed_forces: rotor forces for the ``"motors"`` stack [N].
+        initial: initial truth state.
+        volume: flight volume and divergence limits.
+        gravity: g [m/s^2] for truth and model.
+        description: a sentence for the user.
+    """
+
+    name: str = "flight"
+    airframe: Airframe = field(default_factory=load_airframe)
+    truth_mass: MassProperties | None = None
+    model_mass: MassProperties | None = None
+    controller: str = "baseline"
+    reference: Reference = field(default_factory=Hold)
+    duration: float = 10.0
+    events: tuple[Event, ...] = ()
+    rates: Rates = field(default_factory=Rates)
+    sensor: SensorParams = field(default_factory=SensorParams)
+    seed: int = 0
+    onboard: OnboardParams = field(default_factory=OnboardParams)
+    baseline: BaselineParams = field(default_factory=BaselineParams)
+    fixed_forces: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    initial: InitialState = field(default_factory=InitialState)
+    volume: FlightVolume = field(default_factory=FlightVolume)
+    gravity: float = G_EARTH
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ParameterError(
+                "controller",
+                self.controller,
+                f"unknown controller; choose from {list(CONTROLLERS)}",
+            )
+        if not isinstance(self.duration, int | float) or not math.isfinite(self.duration):
+            raise ParameterError("duration", self.duration, "must be a finite number of seconds")
+        if self.duration <= 0:
+            raise ParameterError("duration", self.duration, "must be > 0 s")
+        if not math.isfinite(self.gravity) or self.gravity < 0:
+            raise ParameterError("gravity", self.gravity, "must be a finite number >= 0")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError("seed", self.seed, "must be a whole number >= 0")
+        forces = np.asarray(self.fixed_forces, dtype=float)
+        if forces.shape != (4,) or not np.all(np.isfinite(forces)) or np.any(forces < 0):
+            raise ParameterError(
+                "fixed_forces", self.fixed_forces, "must be 4 finite forces >= 0 N"
+            )
+        names = set()
+        for i, ev in enumerate(sorted(self.events, key=lambda e: e.t)):
+            where = f"events[{i}].t"
+            if not math.isfinite(ev.t) or ev.t < 0:
+                raise ParameterError(where, ev.t, "an event time must be >= 0 s")
+            if ev.t > self.duration:
+                raise ParameterError(
+                    where, ev.t, f"the event comes after the end of the flight ({self.duration} s)"
+                )
+            if isinstance(ev, Attach):
+                if ev.payload.name in names:
+                    raise ParameterError(
+                        f"events[{i}].name", ev.payload.name, "a payload of this name is attached"
+                    )
+                names.add(ev.payload.name)
+            elif isinstance(ev, Detach):
+                if ev.name not in names:
+                    raise ParameterError(
+                        f"events[{i}].name", ev.name, "no payload of this name is attached then"
+                    )
+                names.discard(ev.name)
+            elif not isinstance(ev, Push):
+                raise ParameterError(f"events[{i}]", ev, "unknown event type")
+
+    @property
+    def truth(self) -> MassProperties:
+        """True mass properties at t = 0."""
+        return self.truth_mass if self.truth_mass is not None else self.airframe.mass
+
+    @property
+    def model(self) -> MassProperties:
+        """The controllers' model of the mass properties."""
+        return self.model_mass if self.model_mass is not None else self.airframe.mass
+
+    def truth_phases(self) -> list[tuple[float, MassProperties, tuple[str, ...]]]:
+        """Truth mass properties over time: (start time, mass properties, payload names)."""
+        current = self.truth
+        attached: dict[str, object] = {}
+        phases: list[tuple[float, MassProperties, tuple[str, ...]]] = [(0.0, current, ())]
+        for ev in sorted(self.events, key=lambda e: e.t):
+            if isinstance(ev, Attach):
+                current = current.with_payload(ev.payload)
+                attached[ev.payload.name] = ev.payload
+            elif isinstance(ev, Detach):
+                current = current.without_payload(attached.pop(ev.name))  # type: ignore[arg-type]
+            else:
+                continue
+            phases.append((ev.t, current, tuple(attached)))
+        return phases

@@ -1,0 +1,74 @@
+"""The motion-capture-like sensor: what the controllers see instead of the truth."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lab.control.params import require_finite
+from lab.model.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Noise and timing of the motion-capture sensor (Vicon-like, thesis 7.1.2).
+
+    The sensor samples position_I [m], Euler angles [rad], velocity_I [m/s] and body rates
+    omega_B [rad/s]. White Gaussian noise of the given standard deviations is drawn from the
+    scenario's seed. The onboard controller reads each sample at once; the off-board
+    controllers read it ``latency`` seconds later (rounded to whole samples).
+
+    Attributes:
+        rate: sample rate [Hz] (200, the thesis's Vicon rate).
+        noise_position: position noise std [m].
+        noise_attitude: Euler-angle noise std [rad].
+        noise_velocity: velocity noise std [m/s].
+        noise_rate: body-rate noise std [rad/s].
+        latency: delay of the samples that reach the off-board controllers [s].
+    """
+
+    rate: float = 200.0
+    noise_position: float = 5e-4
+    noise_attitude: float = 2e-3
+    noise_velocity: float = 5e-3
+    noise_rate: float = 5e-3
+    latency: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_finite("sensor", self)
+        if self.rate <= 0:
+            raise ParameterError("sensor.rate", self.rate, "must be > 0 Hz")
+        for name in ("noise_position", "noise_attitude", "noise_velocity", "noise_rate"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"sensor.{name}", getattr(self, name), "must be >= 0")
+        if self.latency < 0:
+            raise ParameterError("sensor.latency", self.latency, "must be >= 0 s")
+
+    def noise_std(self) -> np.ndarray:
+        """Per-channel standard deviations in measurement order (12)."""
+        return np.repeat(
+            [self.noise_position, self.noise_attitude, self.noise_velocity, self.noise_rate], 3
+        )
+
+    @classmethod
+    def noiseless(cls) -> SensorParams:
+        """A perfect sensor (for tests and for seeing the pure dynamics)."""
+        return cls(noise_position=0.0, noise_attitude=0.0, noise_velocity=0.0, noise_rate=0.0)
+
+
+class NoiseStream:
+    """Sensor noise drawn in order from one seeded generator.
+
+    Drawing the noise of samples 0..n-1 in one block or in several gives the same numbers,
+    so a flight is bit-identical however it is cut into chunks.
+    """
+
+    def __init__(self, params: SensorParams, seed: int) -> None:
+        self._std = params.noise_std()
+        self._rng = np.random.default_rng(seed)
+
+    def draw(self, n_samples: int) -> np.ndarray:
+        """Noise rows for the next ``n_samples`` samples, shape (n_samples, 12)."""
+        z = self._rng.standard_normal((n_samples, 12))
+        return z * self._std

@@ -1,0 +1,20 @@
+"""Shared fixtures: the default airframe and quiet, exact variants of it."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from lab.model.airframe import Airframe, load_airframe
+
+
+@pytest.fixture(scope="session")
+def ardrone() -> Airframe:
+    return load_airframe("ardrone2")
+
+
+@pytest.fixture(scope="session")
+def ardrone_no_drag(ardrone: Airframe) -> Airframe:
+    return dataclasses.replace(ardrone, drag_B=np.zeros(3))
