@@ -1,0 +1,135 @@
+"""The ``l1lab`` command: run scenarios, list them, serve the browser lab, benchmark.
+
+l1lab run SCENARIO_FILE_OR_NAME [--json PATH] [--csv PATH]
+l1lab list
+l1lab serve [--host 127.0.0.1] [--port 8080]
+l1lab bench [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+from lab.model.errors import ParameterError
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from lab.sim.flight import simulate
+    from lab.sim.scenario_file import load_scenario
+
+    scenario = load_scenario(args.target)
+    result = simulate(scenario, check_hover=scenario.controller != "motors")
+    summary = result.summary()
+    table = Table(title=f"{scenario.name}: {scenario.description}".rstrip(": "), show_header=False)
+    table.add_row("controller", scenario.controller)
+    table.add_row("stopped", result.stop_reason)
+    table.add_row("t_final", f"{result.t_final:.3f} s")
+    for k, v in summary["metrics"].items():  # type: ignore[union-attr]
+        table.add_row(k, f"{v:.4f}")
+    fs = result.final_state_dict()
+    for k, v in fs.items():
+        table.add_row(f"final {k}", "[" + ", ".join(f"{a:+.4f}" for a in v) + "]")
+    console.print(table)
+    if args.json:
+        result.to_json(args.json, include_series=args.series)
+        console.print(f"wrote {args.json}")
+    if args.csv:
+        result.to_csv(args.csv)
+        console.print(f"wrote {args.csv}")
+    return 0
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from lab.sim.scenario_file import available_scenarios, load_scenario
+
+    table = Table(title="built-in scenarios (l1lab run NAME)")
+    table.add_column("name")
+    table.add_column("controller")
+    table.add_column("description")
+    for name in available_scenarios():
+        sc = load_scenario(name)
+        table.add_row(name, sc.controller, sc.description)
+    console.print(table)
+    return 0
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from lab.app.server import serve
+
+    serve(host=args.host, port=args.port)
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from lab.sim.bench import run_benchmark
+
+    res = run_benchmark(repeats=args.repeats)
+    table = Table(title="l1lab benchmark (20 s hover-then-step, full stack, 1 kHz RK4)")
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    table.add_row("real-time factor (median)", f"{res.realtime_factor:,.0f}x")
+    table.add_row("spread (min..max)", f"{res.spread[0]:,.0f}x .. {res.spread[1]:,.0f}x")
+    table.add_row("first flight incl. compile/cache load", f"{res.first_run_s:.2f} s")
+    table.add_row("repeats", str(res.repeats))
+    console.print(table)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(
+                {
+                    "realtime_factor": res.realtime_factor,
+                    "realtime_factor_min": res.spread[0],
+                    "realtime_factor_max": res.spread[1],
+                    "first_run_s": res.first_run_s,
+                    "repeats": res.repeats,
+                },
+                fh,
+                indent=2,
+            )
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="l1lab",
+        description="Quadrotor control with unknown mass properties: a teaching lab.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="fly a scenario (a built-in name or a TOML file)")
+    run.add_argument("target", help="scenario name (see 'l1lab list') or path to a .toml file")
+    run.add_argument("--json", metavar="PATH", help="write the result summary as JSON")
+    run.add_argument("--csv", metavar="PATH", help="write the time series as CSV")
+    run.add_argument("--series", action="store_true", help="include the time series in --json")
+    run.set_defaults(func=_cmd_run)
+    lst = sub.add_parser("list", help="list the built-in scenarios")
+    lst.set_defaults(func=_cmd_list)
+    srv = sub.add_parser("serve", help="launch the browser lab")
+    srv.add_argument("--host", default="127.0.0.1", help="address to bind (0.0.0.0 for a class)")
+    srv.add_argument("--port", type=int, default=8080)
+    srv.set_defaults(func=_cmd_serve)
+    bench = sub.add_parser("bench", help="measure simulated seconds per wall second")
+    bench.add_argument("--repeats", type=int, default=15)
+    bench.add_argument("--json", metavar="PATH")
+    bench.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ParameterError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,143 @@
+"""Scenario files: every built-in one flies; mistakes are reported with key, line and reason."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lab.model.errors import ParameterError
+from lab.sim.flight import simulate
+from lab.sim.scenario_file import (
+    ScenarioFileError,
+    available_scenarios,
+    load_scenario,
+    scenario_from_text,
+)
+
+README_EXAMPLE = """
+name = "my-first-flight"
+duration = 8.0
+controller = "baseline"
+seed = 3
+
+[vehicle]
+mass = 0.45
+r_off = [0.01, 0.0, 0.0]
+
+[reference]
+type = "waypoints"
+points = [ { t = 1.0, position = [0, 0, 1] }, { t = 5.0, position = [1, 1, 1.5] } ]
+
+[[events]]
+type = "push"
+t = 6.0
+duration = 0.1
+force = [0.5, 0.0, 0.0]
+"""
+
+
+@pytest.mark.parametrize("name", available_scenarios())
+def test_every_built_in_scenario_flies(name):
+    sc = load_scenario(name)
+    res = simulate(sc, check_hover=sc.controller != "motors")
+    assert res.completed, res.stop_reason
+
+
+def test_a_user_written_scenario_flies_to_its_last_waypoint():
+    sc = scenario_from_text(README_EXAMPLE, "mine.toml")
+    assert sc.truth.m == 0.45 and sc.model.m == pytest.approx(0.429)  # truth != model
+    res = simulate(sc)
+    assert res.completed
+    assert abs(res.final_state[2] - 1.5) < 0.1
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "line", "words"),
+    [
+        ("duration = 5\nspeed = 3\n", "speed", 2, "unknown key"),
+        (
+            "duration = 5\n[reference]\ntype = 'hold'\npositon = [0,0,1]\n",
+            "reference.positon",
+            4,
+            "unknown key",
+        ),
+        ("controller = 'baseline'\n", "duration", None, "missing key"),
+        ("duration = 'ten'\n", "duration", 1, "must be a number"),
+        ("duration = nan\n", "duration", 1, "finite"),
+        ("duration = 5\ncontroller = 'pid'\n", "controller", 2, "unknown controller"),
+        ("duration = 5\n[vehicle]\nmass = -1\n", "vehicle.m", None, "greater than zero"),
+        (
+            "duration = 5\n[vehicle]\nJ_cg = [1e-3, 1e-3, 3e-3]\n",
+            "vehicle.J",
+            None,
+            "triangle inequality",
+        ),
+        (
+            "duration = 5\n[rates]\ndynamics = 50\n",
+            "rates.dynamics",
+            3,
+            "too large for the integrator",
+        ),
+        (
+            "duration = 5\n[[events]]\ntype = 'push'\nt = 9.0\n",
+            "events[0].t",
+            None,
+            "after the end of the flight",
+        ),
+        ("duration = 5\n[reference]\ntype = 'spiral'\n", "reference.type", 3, "unknown reference"),
+        ("duration = 5\n[sensor]\nlatency = -0.1\n", "sensor.latency", 3, ">= 0"),
+        ("duration = 5\nfoo = = 3\n", "file", 2, "not valid TOML"),
+    ],
+)
+def test_scenario_file_mistakes_are_named(text, key, line, words):
+    with pytest.raises(ParameterError) as info:
+        scenario_from_text(text, "case.toml")
+    err = info.value
+    assert key == err.name or key in str(err)
+    assert words in str(err)
+    if line is not None:
+        assert isinstance(err, ScenarioFileError) and err.line == line
+
+
+def test_unreadable_and_missing_files_are_reported(tmp_path: Path):
+    with pytest.raises(ScenarioFileError, match="no such file"):
+        load_scenario(tmp_path / "nope.toml")
+    with pytest.raises(ScenarioFileError, match="folder"):
+        (tmp_path / "d.toml").mkdir()
+        load_scenario(tmp_path / "d.toml")
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00duration")
+    with pytest.raises(ScenarioFileError, match="cannot be read"):
+        load_scenario(binary)
+    with pytest.raises(ParameterError, match="no such scenario"):
+        load_scenario("no-such-scenario-name")
+
+
+def test_cli_run_writes_json_and_csv(tmp_path: Path):
+    scen = tmp_path / "mine.toml"
+    scen.write_text(README_EXAMPLE)
+    out_json, out_csv = tmp_path / "r.json", tmp_path / "r.csv"
+    from lab.cli import main
+
+    assert main(["run", str(scen), "--json", str(out_json), "--csv", str(out_csv)]) == 0
+    data = json.loads(out_json.read_text())
+    for key in ("stop_reason", "t_final", "final_state", "metrics"):
+        assert key in data
+    assert set(data["final_state"]) == {"position_I", "euler", "velocity_B", "omega_B"}
+    assert data["t_final"] == pytest.approx(8.0)
+    header = out_csv.read_text().splitlines()[0].split(",")
+    assert header[0] == "t" and "true_x" in header and "x_des" in header and "F1" in header
+
+
+def test_cli_reports_bad_input_with_exit_code_2(tmp_path: Path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("duration = 5\nmass = 3\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "lab.cli", "run", str(bad)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert "line 2" in proc.stderr and "unknown key" in proc.stderr
