@@ -15,10 +15,13 @@ import math
 
 import numpy as np
 
+from lab.control.architectures import ARCHITECTURES, L1Config
 from lab.control.baseline import BASELINE_STATE_SIZE
+from lab.control.l1 import L1S_SIZE
 from lab.control.onboard import ONBOARD_STATE_SIZE
 from lab.model.dynamics import pack_vehicle
 from lab.model.equilibrium import hover_trim, require_hover
+from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 from lab.sim import kernel as K
 from lab.sim.events import Push
@@ -26,7 +29,13 @@ from lab.sim.result import Result, signal_names
 from lab.sim.scenario import Scenario
 from lab.sim.sensors import NoiseStream
 
-_STACKS = {"motors": K.STACK_MOTORS, "baseline": K.STACK_BASELINE}
+_STACKS = {
+    "motors": K.STACK_MOTORS,
+    "baseline": K.STACK_BASELINE,
+    "l1_velocity": K.STACK_L1,
+    "l1_position": K.STACK_L1,
+    "l1_attitude": K.STACK_L1,
+}
 
 
 def _count_multiples(k0: int, k1: int, every: int) -> int:
@@ -80,6 +89,10 @@ class Flight:
         )
         self.onboard_k = sc.onboard.kernel()
         self.baseline_k = sc.baseline.kernel()
+        l1 = sc.l1_config()
+        self.l1_arch = ARCHITECTURES[l1.architecture]
+        self.l1K = np.asarray(l1.K, dtype=float)
+        self.l1P = l1.pack(self.outer_period * self.dt)
         self.fixed_forces = np.asarray(sc.fixed_forces, dtype=float)
         self.bounds = sc.volume.as_array()
         self._noise = NoiseStream(sc.sensor, sc.seed)
@@ -116,6 +129,7 @@ class Flight:
         self.meas_buf[:] = self.meas_buf[0]
         self.ob_state = np.zeros(ONBOARD_STATE_SIZE)
         self.bl_state = np.zeros(BASELINE_STATE_SIZE)
+        self.l1S = np.zeros((3, L1S_SIZE))
         self.cmd = np.zeros(4)
         self._noise = NoiseStream(sc.sensor, sc.seed)
         self._logs: list[tuple[np.ndarray, ...]] = []
@@ -167,7 +181,8 @@ class Flight:
         written = K.advance(
             n, self.dt, self.x, self.F_cmd, self.F_act, self.clock, self.phases,
             self.phase_steps, self.pulses, self.model, self.stack, self.onboard_k,
-            self.baseline_k, self.fixed_forces, self.sensor_every, self.onboard_every,
+            self.baseline_k, self.l1_arch, self.l1K, self.l1P, self.l1S, self.fixed_forces,
+            self.sensor_every, self.onboard_every,
             self.outer_period, self.latency_samples, ref, noise, self.meas_buf,
             self.ob_state, self.bl_state, self.cmd, self.bounds, self.log_every, *logs,
         )  # fmt: skip
@@ -175,6 +190,15 @@ class Flight:
         if self.clock[K.CLK_STEP] >= self.n_total and self.stop_code == K.STOP_RUNNING:
             self.clock[K.CLK_STOP] = K.STOP_DONE
         return int(self.clock[K.CLK_STEP]) - k0
+
+    def set_l1(self, config: L1Config) -> None:
+        """Change the L1 tuning between steps (the state carries over; for live tuning)."""
+        if ARCHITECTURES[config.architecture] != self.l1_arch:
+            raise ParameterError(
+                "l1.architecture", config.architecture, "cannot change architecture mid-flight"
+            )
+        self.l1K = np.asarray(config.K, dtype=float)
+        self.l1P = config.pack(self.outer_period * self.dt)
 
     def result(self) -> Result:
         """The recorded flight so far."""

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from lab.control.architectures import l1_outer_step
 from lab.control.baseline import baseline_step
 from lab.control.onboard import onboard_step
 from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GRAVITY, VP_TAU_MOTOR, rk4_step
@@ -35,6 +36,7 @@ from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GRAVITY, VP_TAU_MOTOR, rk4_s
 # controller stacks
 STACK_MOTORS = 0  # fixed rotor forces, no controller (physics demos)
 STACK_BASELINE = 1  # onboard + baseline nonlinear controller
+STACK_L1 = 2  # onboard + baseline + an L1 architecture (6.2)
 
 # clock array layout (int64)
 CLK_STEP = 0  # global step index k (time t = k dt)
@@ -163,6 +165,10 @@ def advance(
     stack: int,
     onboard_g,  # OnboardKernel
     baseline_g,  # BaselineKernel
+    l1_arch: int,
+    l1K: np.ndarray,
+    l1P: np.ndarray,
+    l1S: np.ndarray,
     fixed_forces: np.ndarray,
     sensor_every: int,
     onboard_every: int,
@@ -195,6 +201,7 @@ def advance(
     ext_B = np.zeros(6)
     acc = np.zeros(3)
     sig = np.zeros(N_SIGNALS)
+    ref_work = np.zeros(7)
     n_buf = meas_buf.shape[0]
     j0 = clock[CLK_SAMPLE]
     n_log = 0
@@ -223,10 +230,17 @@ def advance(
         delayed = meas_buf[delayed_index % n_buf]
         # position-level controller at the command rate
         if stack != STACK_MOTORS and k >= np.floor(clock[CLK_OUTER] * outer_period + 0.5):
-            baseline_step(
-                baseline_g, gravity_model, bl_state, delayed, ref[i], outer_period * dt, cmd, acc
-            )
-            sig[0], sig[1], sig[2] = acc[0], acc[1], acc[2]
+            dt_outer = outer_period * dt
+            if stack == STACK_L1:
+                l1_outer_step(
+                    l1_arch, l1K, l1P, l1S, baseline_g, gravity_model, bl_state, delayed,
+                    ref[i], dt_outer, cmd, acc, ref_work, sig,
+                )  # fmt: skip
+            else:
+                baseline_step(
+                    baseline_g, gravity_model, bl_state, delayed, ref[i], dt_outer, cmd, acc
+                )
+                sig[0], sig[1], sig[2] = acc[0], acc[1], acc[2]
             clock[CLK_OUTER] += 1
         # onboard controller
         if k % onboard_every == 0:

@@ -28,6 +28,10 @@ def signal_names(controller: str) -> tuple[str, ...]:
     """Names of the logged internal signals of a controller stack."""
     if controller == "baseline":
         return ("acc_x_meas", "acc_y_meas", "acc_z_meas")
+    if controller.startswith("l1_"):
+        axes = ("phi", "theta", "vz") if controller == "l1_attitude" else ("x", "y", "z")
+        names = ("sigma_hat", "u", "y_hat", "y_tilde", "r")
+        return tuple(f"{n}_{a}" for n in names for a in axes)
     return ()
 
 

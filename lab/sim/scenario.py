@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lab.control.architectures import L1Config
 from lab.control.baseline import BaselineParams
 from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe, load_airframe
@@ -23,7 +24,7 @@ from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
 #: controller stacks a scenario can name
-CONTROLLERS = ("baseline", "motors")
+CONTROLLERS = ("baseline", "l1_velocity", "l1_position", "l1_attitude", "motors")
 
 
 @dataclass(frozen=True)
@@ -130,6 +131,8 @@ class Scenario:
         seed: seed of the sensor noise.
         onboard: onboard-controller gains and command limits.
         baseline: baseline-controller gains.
+        l1: L1 architecture tuning; default: the thesis's tuned values of the architecture
+            the controller names.
         fixed_forces: rotor forces for the ``"motors"`` stack [N].
         initial: initial truth state.
         volume: flight volume and divergence limits.
@@ -150,6 +153,7 @@ class Scenario:
     seed: int = 0
     onboard: OnboardParams = field(default_factory=OnboardParams)
     baseline: BaselineParams = field(default_factory=BaselineParams)
+    l1: L1Config | None = None
     fixed_forces: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     initial: InitialState = field(default_factory=InitialState)
     volume: FlightVolume = field(default_factory=FlightVolume)
@@ -199,6 +203,19 @@ class Scenario:
                 names.discard(ev.name)
             elif not isinstance(ev, Push):
                 raise ParameterError(f"events[{i}]", ev, "unknown event type")
+
+    def l1_config(self) -> L1Config:
+        """The L1 tuning in use (defaults of the named architecture)."""
+        arch = self.controller[3:] if self.controller.startswith("l1_") else "velocity"
+        if self.l1 is not None:
+            if self.controller.startswith("l1_") and self.l1.architecture != arch:
+                raise ParameterError(
+                    "l1.architecture",
+                    self.l1.architecture,
+                    f"does not match controller {self.controller}",
+                )
+            return self.l1
+        return L1Config(arch)
 
     @property
     def truth(self) -> MassProperties:

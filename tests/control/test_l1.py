@@ -1,0 +1,145 @@
+"""Proof that the L1 block adapts (an L1 controller can silently never adapt).
+
+The SISO harness flies one axis against an exact discretisation of the plant
+y = M(s)(u + sigma), the structure the thesis assumes (6.1-6.3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import control as ct
+import numpy as np
+import pytest
+
+from lab.control.l1 import (
+    L1S_SIZE,
+    L1S_YTILDE,
+    L1AxisParams,
+    filter_state_space,
+    l1_axis_step,
+    pack_l1_axis,
+)
+from lab.model.errors import ParameterError
+from lab.sim.flight import simulate
+from lab.sim.scenario_file import load_scenario
+
+T = 1.0 / 70.0
+
+
+def fly_axis(p: L1AxisParams, sigma, r, n: int, plant_pole: float | None = None):
+    """Run one L1 axis against y_dot = -a y + a (u + sigma(k)); return y, u, sigma_hat, y_tilde."""
+    a = p.m if plant_pole is None else plant_pole
+    phi = math.exp(-a * T)
+    P, S = pack_l1_axis(p, T), np.zeros(L1S_SIZE)
+    y = 0.0
+    out = np.zeros((n, 4))
+    for k in range(n):
+        u = l1_axis_step(P, S, r(k), y)
+        out[k] = y, u, S[1], S[L1S_YTILDE]
+        y = phi * y + (1 - phi) * (u + sigma(k))  # exact ZOH of the plant
+    return out
+
+
+@pytest.mark.parametrize("law", ["projection", "piecewise"])
+def test_sigma_hat_cancels_a_step_disturbance_and_the_output_returns(law):
+    p = L1AxisParams(omega_c=1.8, m=2.1, law=law, filter_order=3)
+    n = int(30 / T)
+    k_on = int(5 / T)
+    out = fly_axis(p, lambda k: 0.8 if k >= k_on else 0.0, lambda k: 1.0, n)
+    late = slice(int(25 / T), n)
+    # the sampled law (6.7) lags the disturbance by one sample: it converges to e^{-mT} sigma
+    lag = 1.0 - math.exp(-p.m * T) if law == "piecewise" else 0.0
+    np.testing.assert_allclose(out[late, 2], 0.8 * (1 - lag), atol=0.01)
+    np.testing.assert_allclose(out[late, 0], 1.0 + 0.8 * lag, atol=0.01)
+    np.testing.assert_allclose(out[late, 1], 1.0 - 0.8 * (1 - lag), atol=0.01)
+    # and it really was disturbed in between
+    assert np.max(np.abs(out[k_on : k_on + int(3 / T), 0] - 1.0)) > 0.05
+
+
+def test_plant_equal_to_predictor_follows_M_times_C():
+    p = L1AxisParams(omega_c=1.6, m=2.85, filter_order=1)
+    n = int(8 / T)
+    r = np.ones(n)
+    r[0] = 0.0
+    out = fly_axis(p, lambda k: 0.0, lambda k: r[k], n)
+    M = ct.tf([p.m], [1, p.m])
+    A, B, C = filter_state_space(p.omega_c, 1)
+    Cs = ct.ss2tf(A, B.reshape(-1, 1), C.reshape(1, -1), 0)
+    cascade = ct.c2d(M, T, "zoh") * ct.c2d(Cs, T, "zoh")
+    y_ref = ct.forced_response(cascade, np.arange(n) * T, r).outputs
+    np.testing.assert_allclose(out[:, 0], y_ref, atol=1e-9)
+    assert np.max(np.abs(out[:, 2])) < 1e-12  # nothing to adapt to
+    assert out[-1, 0] == pytest.approx(1.0, abs=1e-3)
+
+
+def test_projection_keeps_sigma_hat_within_its_bound():
+    p = L1AxisParams(sigma_max=5.0, Gamma=5000.0, epsilon=0.1)
+    out = fly_axis(p, lambda k: 50.0, lambda k: 0.0, int(10 / T))
+    assert np.max(np.abs(out[:, 2])) <= 5.0 + 1e-9
+    assert np.max(np.abs(out[:, 2])) > 4.5  # it pushes against the bound
+
+
+def test_piecewise_law_drives_the_prediction_error_to_zero_with_the_sample_time():
+    """After one sample |y_tilde| = (1 - e^{-mT}) |sigma|: zero in the limit T -> 0."""
+    global T
+    errors = []
+    for rate in (70.0, 700.0):
+        T_saved, T = T, 1.0 / rate
+        try:
+            p = L1AxisParams(law="piecewise", omega_c=1.1, m=0.9, filter_order=1)
+            out = fly_axis(p, lambda k: 0.3, lambda k: 1.0, int(5 / T))
+            expected = (1.0 - math.exp(-p.m * T)) * 0.3
+            np.testing.assert_allclose(np.abs(out[2:, 3]), expected, rtol=1e-9)
+            errors.append(np.max(np.abs(out[2:, 3])))
+        finally:
+            T = T_saved
+    assert errors[1] < errors[0] / 9.0
+
+
+@pytest.mark.parametrize("order", [1, 3])
+def test_discrete_filter_matches_the_continuous_step_response(order):
+    p = L1AxisParams(omega_c=1.8, filter_order=order)
+    P, S = pack_l1_axis(p, T), np.zeros(L1S_SIZE)
+    l1_axis_step(P, S, 0.0, 0.0)
+    from lab.control.l1 import L1S_YHAT
+
+    u = np.array([l1_axis_step(P, S, 1.0, S[L1S_YHAT]) for _ in range(600)])
+    A, B, C = filter_state_space(p.omega_c, order)
+    Cs = ct.ss(A, B.reshape(-1, 1), C.reshape(1, -1), 0)
+    _, y = ct.step_response(Cs, np.arange(600) * T)
+    np.testing.assert_allclose(u, y, atol=1e-12)
+    assert ct.dcgain(Cs) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name", "words"),
+    [
+        ({"omega_c": 0.0}, "l1.omega_c", "cutoff"),
+        ({"m": -2.0}, "l1.m", "stable"),
+        ({"Gamma": 0.0}, "l1.Gamma", "adaptation rate"),
+        ({"sigma_max": -1.0}, "l1.sigma_max", "projection bound"),
+        ({"filter_order": 2}, "l1.filter_order", "orders are 1 and 3"),
+        ({"law": "gradient"}, "l1.law", "choose"),
+        ({"omega_c": float("nan")}, "l1.omega_c", "finite"),
+    ],
+)
+def test_bad_l1_parameters_are_named(kwargs, name, words):
+    with pytest.raises(ParameterError) as info:
+        L1AxisParams(**kwargs)
+    assert info.value.name == name and words in str(info.value)
+
+
+@pytest.mark.parametrize("controller", ["l1_position", "l1_velocity", "l1_attitude"])
+def test_each_architecture_beats_the_baseline_after_the_clamp(controller):
+    """63 g attached 0.17 m out on the aft-right leg at t = 2 s; mean error over 20 s."""
+    sc = load_scenario("hover-disturbance")
+    base = simulate(sc).mean_position_error(2.0, 22.0)
+    res = simulate(dataclasses.replace(sc, controller=controller))
+    assert res.completed
+    err = res.mean_position_error(2.0, 22.0)
+    assert err < 0.5 * base, (err, base)
+    # sigma_hat moved to compensate the disturbance
+    sig = np.abs(res.signals[res.t > 10, :3]).max()
+    assert sig > 1e-3
