@@ -72,24 +72,37 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from lab.sim.bench import run_benchmark
 
-    res = run_benchmark(repeats=args.repeats)
-    table = Table(title="l1lab benchmark (20 s hover-then-step, full stack, 1 kHz RK4)")
-    table.add_column("figure")
-    table.add_column("value", justify="right")
-    table.add_row("real-time factor (median)", f"{res.realtime_factor:,.0f}x")
-    table.add_row("spread (min..max)", f"{res.spread[0]:,.0f}x .. {res.spread[1]:,.0f}x")
-    table.add_row("first flight incl. compile/cache load", f"{res.first_run_s:.2f} s")
-    table.add_row("repeats", str(res.repeats))
+    rows = {c: run_benchmark(repeats=args.repeats, controller=c) for c in args.controllers}
+    table = Table(
+        title="l1lab benchmark: 20 s hover-then-step, 1 kHz RK4, 200 Hz onboard, 70 Hz outer"
+    )
+    for col in ("stack", "real-time factor (median)", "min .. max", "first flight (compile/cache)"):
+        table.add_column(col, justify="right" if col != "stack" else "left")
+    for c, res in rows.items():
+        table.add_row(
+            f"onboard + {c}",
+            f"{res.realtime_factor:,.0f}x",
+            f"{res.spread[0]:,.0f}x .. {res.spread[1]:,.0f}x",
+            f"{res.first_run_s:.2f} s",
+        )
     console.print(table)
+    console.print(f"medians over {args.repeats} flights after one warm-up flight")
     if args.json:
+        main_row = rows.get("l1_velocity") or next(iter(rows.values()))
         with open(args.json, "w") as fh:
             json.dump(
                 {
-                    "realtime_factor": res.realtime_factor,
-                    "realtime_factor_min": res.spread[0],
-                    "realtime_factor_max": res.spread[1],
-                    "first_run_s": res.first_run_s,
-                    "repeats": res.repeats,
+                    "realtime_factor": main_row.realtime_factor,
+                    "per_stack": {
+                        c: {
+                            "realtime_factor": r.realtime_factor,
+                            "min": r.spread[0],
+                            "max": r.spread[1],
+                            "first_run_s": r.first_run_s,
+                        }
+                        for c, r in rows.items()
+                    },
+                    "repeats": args.repeats,
                 },
                 fh,
                 indent=2,
@@ -117,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     srv.set_defaults(func=_cmd_serve)
     bench = sub.add_parser("bench", help="measure simulated seconds per wall second")
     bench.add_argument("--repeats", type=int, default=15)
+    bench.add_argument(
+        "--controllers", nargs="+", default=["baseline", "l1_velocity"], metavar="NAME"
+    )
     bench.add_argument("--json", metavar="PATH")
     bench.set_defaults(func=_cmd_bench)
     return parser

@@ -8,6 +8,7 @@ silently falls back to a default.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from lab.control.architectures import L1Config, default_axes
 from lab.control.baseline import BaselineParams
 from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe, load_airframe
@@ -54,8 +56,9 @@ _MISSING = object()
 _TOP = {
     "name", "description", "controller", "duration", "seed", "gravity", "fixed_forces",
     "vehicle", "model", "reference", "events", "rates", "sensor", "initial", "volume",
-    "onboard", "baseline",
+    "onboard", "baseline", "l1",
 }  # fmt: skip
+_L1 = {"omega_c", "m", "Gamma", "sigma_max", "epsilon", "law", "filter_order", "K"}
 _VEHICLE = {"airframe", "mass", "r_off", "J_cg", "J"}
 _REFERENCE = {"type", "position", "start", "steps", "points", "psi"}
 _EVENT = {
@@ -280,6 +283,45 @@ def _events(r: _Reader, raw: object, airframe: Airframe) -> tuple:
     return tuple(events)
 
 
+def _l1_section(r: _Reader, data: dict[str, Any], controller: str) -> L1Config | None:
+    """The [l1] table: per-axis lists of three (x, y, z) or one value for all axes."""
+    table = r.section(data, "l1")
+    if not table:
+        return None
+    if not controller.startswith("l1_"):
+        raise r.error("l1", table, f"an [l1] table needs an L1 controller, not {controller!r}")
+    r.check_keys(table, _L1, "l1")
+    arch = controller[3:]
+    axes = list(default_axes(arch))
+
+    def per_axis(key: str) -> list[object] | None:
+        if key not in table:
+            return None
+        v = table[key]
+        vals = v if isinstance(v, list) else [v, v, v]
+        if len(vals) != 3:
+            raise r.error(f"l1.{key}", v, "one value, or a list of three (x, y, z)")
+        return vals
+
+    try:
+        for key in ("omega_c", "m", "Gamma", "sigma_max", "epsilon", "law", "filter_order"):
+            vals = per_axis(key)
+            if vals is None:
+                continue
+            for i, v in enumerate(vals):
+                if key in ("law",) and not isinstance(v, str):
+                    raise r.error(f"l1.{key}", v, "must be a string")
+                if key not in ("law",) and (isinstance(v, bool) or not isinstance(v, int | float)):
+                    raise r.error(f"l1.{key}", v, "must be a number")
+                axes[i] = dataclasses.replace(axes[i], **{key: v})
+        K = tuple(float(k) for k in per_axis("K") or (0.5, 0.5, 0.35))  # type: ignore[arg-type]
+        return L1Config(arch, tuple(axes), K)  # type: ignore[arg-type]
+    except ParameterError as exc:
+        if isinstance(exc, ScenarioFileError):
+            raise
+        raise r.error(exc.name, exc.value, exc.reason) from None
+
+
 def scenario_from_text(text: str, path: str = "<scenario>") -> Scenario:
     """Parse a scenario from TOML text (``path`` is used in messages)."""
     try:
@@ -349,6 +391,7 @@ def scenario_from_text(text: str, path: str = "<scenario>") -> Scenario:
         "onboard": r.dataclass_section(data, "onboard", OnboardParams),
         "baseline": r.dataclass_section(data, "baseline", BaselineParams),
         "initial": initial,
+        "l1": _l1_section(r, data, controller),
     }
     if "fixed_forces" in data:
         kwargs["fixed_forces"] = r.vector(data, "fixed_forces", "", 4)

@@ -141,3 +141,29 @@ def test_cli_reports_bad_input_with_exit_code_2(tmp_path: Path):
     )
     assert proc.returncode == 2
     assert "line 2" in proc.stderr and "unknown key" in proc.stderr
+
+
+@pytest.mark.parametrize("controller", ["l1_velocity", "l1_position", "l1_attitude"])
+def test_each_l1_architecture_flies_from_a_file(controller):
+    text = f'duration = 4.0\ncontroller = "{controller}"\n[l1]\nomega_c = 1.5\n'
+    sc = scenario_from_text(text, "l1.toml")
+    assert all(a.omega_c == 1.5 for a in sc.l1_config().axes)
+    assert simulate(sc).completed
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nomega_c = -1\n', "cutoff"),
+        ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nm = [1, 2]\n', "list of three"),
+        (
+            'duration = 4\ncontroller = "l1_position"\n[l1]\nfilter_order = 2\n',
+            "orders are 1 and 3",
+        ),
+        ('duration = 4\ncontroller = "l1_attitude"\n[l1]\ngamma = 3\n', "unknown key"),
+        ('duration = 4\ncontroller = "baseline"\n[l1]\nGamma = 3\n', "needs an L1 controller"),
+    ],
+)
+def test_bad_l1_tables_are_named(text, words):
+    with pytest.raises(ParameterError, match=words):
+        scenario_from_text(text, "l1.toml")
