@@ -35,6 +35,7 @@ _STACKS = {
     "l1_velocity": K.STACK_L1,
     "l1_position": K.STACK_L1,
     "l1_attitude": K.STACK_L1,
+    "velocity_tracking": K.STACK_VELOCITY,
 }
 
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from lab.control.architectures import l1_outer_step
+from lab.control.architectures import l1_outer_step, velocity_tracking
 from lab.control.baseline import baseline_step
 from lab.control.onboard import onboard_step
 from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GRAVITY, VP_TAU_MOTOR, rk4_step
@@ -37,6 +37,7 @@ from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GRAVITY, VP_TAU_MOTOR, rk4_s
 STACK_MOTORS = 0  # fixed rotor forces, no controller (physics demos)
 STACK_BASELINE = 1  # onboard + baseline nonlinear controller
 STACK_L1 = 2  # onboard + baseline + an L1 architecture (6.2)
+STACK_VELOCITY = 3  # onboard + the baseline's velocity loop tracking the reference velocity
 
 # clock array layout (int64)
 CLK_STEP = 0  # global step index k (time t = k dt)
@@ -235,6 +236,11 @@ def advance(
                 l1_outer_step(
                     l1_arch, l1K, l1P, l1S, baseline_g, gravity_model, bl_state, delayed,
                     ref[i], dt_outer, cmd, acc, ref_work, sig,
+                )  # fmt: skip
+            elif stack == STACK_VELOCITY:
+                velocity_tracking(
+                    baseline_g, gravity_model, bl_state, delayed, ref[i, 3:6], ref[i, 6],
+                    dt_outer, cmd, acc,
                 )  # fmt: skip
             else:
                 baseline_step(

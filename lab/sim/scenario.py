@@ -24,7 +24,14 @@ from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
 #: controller stacks a scenario can name
-CONTROLLERS = ("baseline", "l1_velocity", "l1_position", "l1_attitude", "motors")
+CONTROLLERS = (
+    "baseline",
+    "l1_velocity",
+    "l1_position",
+    "l1_attitude",
+    "velocity_tracking",
+    "motors",
+)
 
 
 @dataclass(frozen=True)
