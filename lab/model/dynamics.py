@@ -46,7 +46,17 @@ VP_FMIN = 54  # rotor thrust limits [N]
 VP_FMAX = 55
 VP_TAU_MOTOR = 56  # rotor lag [s]
 VP_GRAVITY = 57  # gravity [m/s^2]
-VP_SIZE = 58
+# a suspended payload (pendulum): bob mass 0 means none (see lab.model.pendulum)
+VP_PEND_M = 58  # bob mass [kg]
+VP_PEND_L = 59  # string length [m]
+VP_PEND_ATT = 60  # attachment point, body frame, 3 entries [m]
+VP_PEND_K = 63  # string stiffness when taut [N/m]
+VP_PEND_C = 64  # string damping [N s/m]
+VP_PEND_SWING = 65  # initial swing angle when attached [rad]
+VP_PEND_AZIMUTH = 66  # direction of the initial swing in the inertial x-y plane [rad]
+VP_SIZE = 67
+#: truth state size: 12 rigid-body states + bob position_I (3) + bob velocity_I (3)
+X_SIZE = 18
 
 
 def pack_vehicle(
@@ -58,8 +68,13 @@ def pack_vehicle(
     F_max: float = np.inf,
     motor_tau: float = 0.0,
     gravity: float = G_EARTH,
+    pendulum: object | None = None,
 ) -> np.ndarray:
-    """Pack mass properties, rotor geometry and limits into the array the loop reads."""
+    """Pack mass properties, rotor geometry and limits into the array the loop reads.
+
+    ``pendulum`` is an optional :class:`lab.model.pendulum.SuspendedPayload` hanging from
+    the airframe (its bob has states of its own in the loop).
+    """
     P = np.zeros(VP_SIZE)
     P[VP_M] = mass.m
     P[VP_R : VP_R + 3] = mass.r_off
@@ -72,6 +87,14 @@ def pack_vehicle(
     P[VP_FMAX] = F_max
     P[VP_TAU_MOTOR] = motor_tau
     P[VP_GRAVITY] = gravity
+    if pendulum is not None:
+        P[VP_PEND_M] = pendulum.mass  # type: ignore[attr-defined]
+        P[VP_PEND_L] = pendulum.length  # type: ignore[attr-defined]
+        P[VP_PEND_ATT : VP_PEND_ATT + 3] = pendulum.attach_B  # type: ignore[attr-defined]
+        P[VP_PEND_K] = pendulum.stiffness  # type: ignore[attr-defined]
+        P[VP_PEND_C] = pendulum.damping  # type: ignore[attr-defined]
+        P[VP_PEND_SWING] = pendulum.swing  # type: ignore[attr-defined]
+        P[VP_PEND_AZIMUTH] = pendulum.azimuth  # type: ignore[attr-defined]
     return P
 
 
@@ -171,6 +194,95 @@ def derivative(
 
 
 @njit(cache=True)
+def pendulum_string_force(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float]:
+    """Tension force of the string on the bob's attachment point, inertial frame [N].
+
+    The string is stiff when taut and slack when shorter than its length (tension >= 0):
+    T = k (|d| - L) + c d/dt|d|, with d from the attachment point to the bob.
+    """
+    phi, th, psi = x[3], x[4], x[5]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(th), np.sin(th)
+    cp, sp = np.cos(psi), np.sin(psi)
+    ax, ay, az = P[VP_PEND_ATT], P[VP_PEND_ATT + 1], P[VP_PEND_ATT + 2]
+    p, q, r = x[9], x[10], x[11]
+    # velocity of the attachment point, body frame: v + w x a
+    vb0 = x[6] + q * az - r * ay
+    vb1 = x[7] + r * ax - p * az
+    vb2 = x[8] + p * ay - q * ax
+    # C_IB = C_BI^T (columns of C_IB are rows of C_BI)
+    c00, c01, c02 = ct * cp, ct * sp, -st
+    c10, c11, c12 = sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct
+    c20, c21, c22 = cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct
+    rx = x[0] + c00 * ax + c10 * ay + c20 * az
+    ry = x[1] + c01 * ax + c11 * ay + c21 * az
+    rz = x[2] + c02 * ax + c12 * ay + c22 * az
+    vx = c00 * vb0 + c10 * vb1 + c20 * vb2
+    vy = c01 * vb0 + c11 * vb1 + c21 * vb2
+    vz = c02 * vb0 + c12 * vb1 + c22 * vb2
+    dx, dy, dz = x[12] - rx, x[13] - ry, x[14] - rz
+    dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist < 1e-9:
+        return 0.0, 0.0, 0.0
+    nx, ny, nz = dx / dist, dy / dist, dz / dist
+    stretch = dist - P[VP_PEND_L]
+    if stretch <= 0.0:
+        return 0.0, 0.0, 0.0
+    rate = nx * (x[15] - vx) + ny * (x[16] - vy) + nz * (x[17] - vz)
+    T = P[VP_PEND_K] * stretch + P[VP_PEND_C] * rate
+    if T < 0.0:
+        T = 0.0
+    return T * nx, T * ny, T * nz
+
+
+@njit(cache=True)
+def full_derivative(
+    x: np.ndarray,
+    F: np.ndarray,
+    P: np.ndarray,
+    ext_B: np.ndarray,
+    out: np.ndarray,
+    ext_total: np.ndarray,
+) -> None:
+    """x_dot of the rigid body and, for an 18-entry state, of a suspended bob.
+
+    The bob is a point mass on a string from the attachment point ``VP_PEND_ATT`` (body
+    frame): it feels gravity and the string tension; the airframe feels the opposite
+    tension at the attachment point, as a force and a torque about O_B.
+    """
+    for i in range(6):
+        ext_total[i] = ext_B[i]
+    if x.shape[0] > 12:
+        mb = P[VP_PEND_M]
+        if mb > 0.0:
+            fx, fy, fz = pendulum_string_force(x, P)
+            phi, th, psi = x[3], x[4], x[5]
+            cf, sf = np.cos(phi), np.sin(phi)
+            ct, st = np.cos(th), np.sin(th)
+            cp, sp = np.cos(psi), np.sin(psi)
+            # force on the airframe (towards the bob), body components C_BI f
+            f0 = ct * cp * fx + ct * sp * fy - st * fz
+            f1 = (sf * st * cp - cf * sp) * fx + (sf * st * sp + cf * cp) * fy + sf * ct * fz
+            f2 = (cf * st * cp + sf * sp) * fx + (cf * st * sp - sf * cp) * fy + cf * ct * fz
+            ax, ay, az = P[VP_PEND_ATT], P[VP_PEND_ATT + 1], P[VP_PEND_ATT + 2]
+            ext_total[0] += f0
+            ext_total[1] += f1
+            ext_total[2] += f2
+            ext_total[3] += ay * f2 - az * f1
+            ext_total[4] += az * f0 - ax * f2
+            ext_total[5] += ax * f1 - ay * f0
+            for i in range(3):
+                out[12 + i] = x[15 + i]
+            out[15] = -fx / mb
+            out[16] = -fy / mb
+            out[17] = -fz / mb - P[VP_GRAVITY]
+        else:
+            for i in range(12, x.shape[0]):
+                out[i] = 0.0
+    derivative(x, F, P, ext_total, out)
+
+
+@njit(cache=True)
 def rk4_step(
     x: np.ndarray,
     F: np.ndarray,
@@ -182,20 +294,22 @@ def rk4_step(
     """Advance ``x`` in place by one classical Runge-Kutta step of ``dt`` seconds.
 
     Rotor forces and the external wrench are held constant over the step (zero-order hold).
-    ``work`` is a (5, n) scratch array with n = len(x).
+    ``x`` is the rigid body (12) or the rigid body with a pendulum bob (18, see
+    :func:`full_derivative`). ``work`` is a (6, n) scratch array with n = len(x).
     """
     n = x.shape[0]
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
-    derivative(x, F, P, ext_B, k1)
+    ext = work[5, :6]
+    full_derivative(x, F, P, ext_B, k1, ext)
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k1[i]
-    derivative(xt, F, P, ext_B, k2)
+    full_derivative(xt, F, P, ext_B, k2, ext)
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k2[i]
-    derivative(xt, F, P, ext_B, k3)
+    full_derivative(xt, F, P, ext_B, k3, ext)
     for i in range(n):
         xt[i] = x[i] + dt * k3[i]
-    derivative(xt, F, P, ext_B, k4)
+    full_derivative(xt, F, P, ext_B, k4, ext)
     for i in range(n):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 

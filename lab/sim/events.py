@@ -12,6 +12,7 @@ import numpy as np
 
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import RigidPayload
+from lab.model.pendulum import SuspendedPayload
 
 
 @dataclass(frozen=True)
@@ -32,8 +33,19 @@ class Attach:
 
 
 @dataclass(frozen=True)
+class Hang:
+    """Hang ``payload`` on its string from the airframe at time ``t`` [s]."""
+
+    t: float
+    payload: SuspendedPayload
+
+    def describe(self) -> dict[str, object]:
+        return {"type": "hang", "t": self.t, "name": self.payload.name, **self.payload.describe()}
+
+
+@dataclass(frozen=True)
 class Detach:
-    """Drop the attached payload named ``name`` at time ``t`` [s]."""
+    """Drop the attached or hanging payload named ``name`` at time ``t`` [s]."""
 
     t: float
     name: str
@@ -79,4 +91,4 @@ class Push:
         }
 
 
-Event = Attach | Detach | Push
+Event = Attach | Hang | Detach | Push

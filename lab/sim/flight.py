@@ -19,10 +19,11 @@ from lab.control.architectures import ARCHITECTURES, L1Config
 from lab.control.baseline import BASELINE_STATE_SIZE
 from lab.control.l1 import L1S_SIZE
 from lab.control.onboard import ONBOARD_STATE_SIZE
-from lab.model.dynamics import pack_vehicle
+from lab.model.dynamics import X_SIZE, pack_vehicle
 from lab.model.equilibrium import hover_trim, require_hover
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
+from lab.model.pendulum import SuspendedPayload
 from lab.sim import kernel as K
 from lab.sim.events import Push
 from lab.sim.result import Result, signal_names
@@ -51,10 +52,15 @@ class Flight:
         scenario: what to fly.
         check_hover: refuse a truth or model that the rotors cannot hold in hover
             (:class:`~lab.model.errors.InfeasibleHoverError`); off for crash demos.
+        keep_logs: keep every logged sample for :meth:`result`; the live app turns this
+            off (it keeps its own short window) so that hours of flight use no memory.
     """
 
-    def __init__(self, scenario: Scenario, check_hover: bool = True) -> None:
+    def __init__(
+        self, scenario: Scenario, check_hover: bool = True, keep_logs: bool = True
+    ) -> None:
         self.scenario = sc = scenario
+        self.keep_logs = keep_logs
         rot = sc.airframe.rotor
         self.dt = sc.rates.dt
         self.n_total = round(sc.duration / self.dt)
@@ -65,13 +71,13 @@ class Flight:
         self.latency_samples = round(sc.sensor.latency * sc.sensor.rate)
         self.stack = _STACKS[sc.controller]
         if check_hover and sc.controller != "motors":
-            for _t0, mp, _ in sc.truth_phases():
-                require_hover(mp, rot, sc.gravity)
+            for phase in sc.truth_phases():
+                require_hover(phase.hover_equivalent(), rot, sc.gravity)
             require_hover(sc.model, rot, sc.gravity)
         phases = sc.truth_phases()
         self.phase_info = phases
-        self.phases = np.array([self._pack(mp) for _, mp, _ in phases])
-        self.phase_steps = np.array([round(t0 / self.dt) for t0, _, _ in phases], dtype=np.int64)
+        self.phases = np.array([self._pack(ph.mass, ph.pendulum) for ph in phases])
+        self.phase_steps = np.array([round(ph.t / self.dt) for ph in phases], dtype=np.int64)
         self.pulses = np.array(
             [
                 [
@@ -100,12 +106,12 @@ class Flight:
         self.reset_state()
 
     # ------------------------------------------------------------------ state
-    def _pack(self, mp: MassProperties) -> np.ndarray:
+    def _pack(self, mp: MassProperties, pendulum: SuspendedPayload | None) -> np.ndarray:
         sc = self.scenario
         rot = sc.airframe.rotor
         return pack_vehicle(
             mp, rot.arm_length, rot.gamma, sc.airframe.drag_B, rot.F_min, rot.F_max,
-            rot.motor_tau, sc.gravity,
+            rot.motor_tau, sc.gravity, pendulum,
         )  # fmt: skip
 
     def reset_state(self) -> None:
@@ -117,8 +123,11 @@ class Flight:
             if init.position_I is None
             else np.asarray(init.position_I)
         )
-        self.x = np.concatenate([pos, init.euler, init.velocity_B, init.omega_B]).astype(float)
-        trim = hover_trim(sc.truth, sc.airframe.rotor, sc.gravity)
+        x12 = np.concatenate([pos, init.euler, init.velocity_B, init.omega_B]).astype(float)
+        self.x = np.zeros(X_SIZE)
+        self.x[:12] = x12
+        K.place_bob(self.x, self.phases[0])
+        trim = hover_trim(self.phase_info[0].hover_equivalent(), sc.airframe.rotor, sc.gravity)
         start = self.fixed_forces if sc.controller == "motors" else trim.forces
         self.F_cmd = np.array(start, dtype=float)
         self.F_act = np.array(start, dtype=float)
@@ -151,11 +160,20 @@ class Flight:
     @property
     def payloads(self) -> tuple[str, ...]:
         """Names of the payloads attached to the truth now."""
-        return self.phase_info[int(self.clock[K.CLK_PHASE])][2]
+        return self.phase_info[int(self.clock[K.CLK_PHASE])].payloads
 
     def truth_now(self) -> MassProperties:
         """True mass properties now (for display; controllers never see this)."""
-        return self.phase_info[int(self.clock[K.CLK_PHASE])][1]
+        return self.phase_info[int(self.clock[K.CLK_PHASE])].mass
+
+    def pendulum_now(self) -> SuspendedPayload | None:
+        """The hanging payload now, if any (for display)."""
+        return self.phase_info[int(self.clock[K.CLK_PHASE])].pendulum
+
+    @property
+    def bob_position(self) -> np.ndarray:
+        """Position of the hanging bob, inertial frame [m] (meaningless without one)."""
+        return self.x[12:15].copy()
 
     # ------------------------------------------------------------------ flying
     def advance(self, seconds: float | None = None) -> int:
@@ -172,7 +190,7 @@ class Flight:
         n_log = _count_multiples(k0, k1, self.log_every)
         logs = (
             np.zeros(n_log),
-            np.zeros((n_log, 12)),
+            np.zeros((n_log, X_SIZE)),
             np.zeros((n_log, 12)),
             np.zeros((n_log, 7)),
             np.zeros((n_log, 4)),
@@ -187,7 +205,9 @@ class Flight:
             self.outer_period, self.latency_samples, ref, noise, self.meas_buf,
             self.ob_state, self.bl_state, self.cmd, self.bounds, self.log_every, *logs,
         )  # fmt: skip
-        self._logs.append(tuple(a[:written] for a in logs))
+        self.last_logs = tuple(a[:written] for a in logs)
+        if self.keep_logs:
+            self._logs.append(self.last_logs)
         if self.clock[K.CLK_STEP] >= self.n_total and self.stop_code == K.STOP_RUNNING:
             self.clock[K.CLK_STOP] = K.STOP_DONE
         return int(self.clock[K.CLK_STEP]) - k0
@@ -209,7 +229,8 @@ class Flight:
         return Result(
             scenario=self.scenario,
             t=cat[0],
-            x=cat[1].reshape(-1, 12),
+            x=cat[1].reshape(-1, X_SIZE)[:, :12],
+            bob=cat[1].reshape(-1, X_SIZE)[:, 12:15],
             meas=cat[2].reshape(-1, 12),
             ref=cat[3].reshape(-1, 7),
             cmd=cat[4].reshape(-1, 4),
@@ -219,7 +240,7 @@ class Flight:
             stop_code=code,
             stop_reason=K.STOP_REASONS.get(code, "running"),
             t_final=self.t,
-            final_state=self.x.copy(),
+            final_state=self.x[:12].copy(),
         )
 
 

@@ -31,7 +31,18 @@ from numba import njit
 from lab.control.architectures import l1_outer_step, velocity_tracking
 from lab.control.baseline import baseline_step
 from lab.control.onboard import onboard_step
-from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GRAVITY, VP_TAU_MOTOR, rk4_step
+from lab.model.dynamics import (
+    VP_FMAX,
+    VP_FMIN,
+    VP_GRAVITY,
+    VP_PEND_ATT,
+    VP_PEND_AZIMUTH,
+    VP_PEND_L,
+    VP_PEND_M,
+    VP_PEND_SWING,
+    VP_TAU_MOTOR,
+    rk4_step,
+)
 
 # controller stacks
 STACK_MOTORS = 0  # fixed rotor forces, no controller (physics demos)
@@ -131,6 +142,38 @@ def external_wrench(x: np.ndarray, k: int, pulses: np.ndarray, ext_B: np.ndarray
 
 
 @njit(cache=True)
+def place_bob(x: np.ndarray, P: np.ndarray) -> None:
+    """Hang the bob of ``P``'s suspended payload below its attachment point.
+
+    The bob starts at the string's length from the attachment point, swung by
+    ``VP_PEND_SWING`` towards ``VP_PEND_AZIMUTH``, moving with the attachment point.
+    """
+    if P[VP_PEND_M] <= 0.0 or x.shape[0] < 18:
+        return
+    phi, th, psi = x[3], x[4], x[5]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(th), np.sin(th)
+    cp, sp = np.cos(psi), np.sin(psi)
+    a0, a1, a2 = P[VP_PEND_ATT], P[VP_PEND_ATT + 1], P[VP_PEND_ATT + 2]
+    C = np.array(
+        [
+            [ct * cp, ct * sp, -st],
+            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
+            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
+        ]
+    )  # C_BI
+    p, q, r = x[9], x[10], x[11]
+    vb = np.array([x[6] + q * a2 - r * a1, x[7] + r * a0 - p * a2, x[8] + p * a1 - q * a0])
+    att = np.array([a0, a1, a2])
+    L = P[VP_PEND_L]
+    sw, az = P[VP_PEND_SWING], P[VP_PEND_AZIMUTH]
+    hang = np.array([L * np.sin(sw) * np.cos(az), L * np.sin(sw) * np.sin(az), -L * np.cos(sw)])
+    for i in range(3):
+        x[12 + i] = x[i] + C[0, i] * att[0] + C[1, i] * att[1] + C[2, i] * att[2] + hang[i]
+        x[15 + i] = C[0, i] * vb[0] + C[1, i] * vb[1] + C[2, i] * vb[2]
+
+
+@njit(cache=True)
 def check_flight(x: np.ndarray, bounds: np.ndarray) -> int:
     """The stop code for state ``x`` (STOP_RUNNING if the flight may go on)."""
     for i in range(12):
@@ -198,7 +241,7 @@ def advance(
     ``meas_buf`` is a ring buffer of the last ``len(meas_buf)`` samples. The flight stops
     early when ``clock[CLK_STOP]`` becomes a stop code.
     """
-    work = np.zeros((5, 12))
+    work = np.zeros((6, x.shape[0]))
     ext_B = np.zeros(6)
     acc = np.zeros(3)
     sig = np.zeros(N_SIGNALS)
@@ -217,7 +260,10 @@ def advance(
         while (
             clock[CLK_PHASE] + 1 < phase_steps.shape[0] and k >= phase_steps[clock[CLK_PHASE] + 1]
         ):
+            had_bob = phases[clock[CLK_PHASE], VP_PEND_M] > 0.0
             clock[CLK_PHASE] += 1
+            if not had_bob:
+                place_bob(x, phases[clock[CLK_PHASE]])
         P = phases[clock[CLK_PHASE]]
         # sensor: sample the truth
         if k % sensor_every == 0:
@@ -269,8 +315,9 @@ def advance(
         # log the state at time t_k
         if k % log_every == 0 and n_log < log_t.shape[0]:
             log_t[n_log] = k * dt
-            for c in range(12):
+            for c in range(x.shape[0]):
                 log_x[n_log, c] = x[c]
+            for c in range(12):
                 log_meas[n_log, c] = meas_buf[newest, c]
             for c in range(7):
                 log_ref[n_log, c] = ref[i, c]

@@ -43,6 +43,7 @@ class Result:
         scenario: what was flown.
         t: log times [s], shape (N,).
         x: truth state (N, 12): position_I, Euler, velocity_B, omega_B.
+        bob: position of a hanging payload's bob (N, 3), inertial [m] (zeros if none).
         meas: the latest motion-capture sample (N, 12): position_I, Euler, velocity_I,
             omega_B (what the controllers saw, before latency).
         ref: reference (N, 7): position_I, velocity_I, psi.
@@ -59,6 +60,7 @@ class Result:
     scenario: Scenario
     t: np.ndarray
     x: np.ndarray
+    bob: np.ndarray
     meas: np.ndarray
     ref: np.ndarray
     cmd: np.ndarray

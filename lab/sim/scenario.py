@@ -19,7 +19,8 @@ from lab.model.airframe import Airframe, load_airframe
 from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
-from lab.sim.events import Attach, Detach, Event, Push
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.events import Attach, Detach, Event, Hang, Push
 from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
@@ -187,20 +188,27 @@ class Scenario:
             raise ParameterError(
                 "fixed_forces", self.fixed_forces, "must be 4 finite forces >= 0 N"
             )
-        names = set()
+        names: set[str] = set()
+        hanging = False
         for i, ev in enumerate(sorted(self.events, key=lambda e: e.t)):
             where = f"events[{i}].t"
-            if not math.isfinite(ev.t) or ev.t < 0:
-                raise ParameterError(where, ev.t, "an event time must be >= 0 s")
+            if not isinstance(ev.t, int | float) or not math.isfinite(ev.t) or ev.t < 0:
+                raise ParameterError(where, ev.t, "an event time must be a number >= 0 s")
             if ev.t > self.duration:
                 raise ParameterError(
                     where, ev.t, f"the event comes after the end of the flight ({self.duration} s)"
                 )
-            if isinstance(ev, Attach):
+            if isinstance(ev, Attach | Hang):
                 if ev.payload.name in names:
                     raise ParameterError(
                         f"events[{i}].name", ev.payload.name, "a payload of this name is attached"
                     )
+                if isinstance(ev, Hang):
+                    if hanging:
+                        raise ParameterError(
+                            f"events[{i}]", ev.payload.name, "only one suspended payload at a time"
+                        )
+                    hanging = True
                 names.add(ev.payload.name)
             elif isinstance(ev, Detach):
                 if ev.name not in names:
@@ -234,18 +242,41 @@ class Scenario:
         """The controllers' model of the mass properties."""
         return self.model_mass if self.model_mass is not None else self.airframe.mass
 
-    def truth_phases(self) -> list[tuple[float, MassProperties, tuple[str, ...]]]:
-        """Truth mass properties over time: (start time, mass properties, payload names)."""
+    def truth_phases(self) -> list[TruthPhase]:
+        """The truth over time: a new phase at every payload event."""
         current = self.truth
-        attached: dict[str, object] = {}
-        phases: list[tuple[float, MassProperties, tuple[str, ...]]] = [(0.0, current, ())]
+        rigid: dict[str, object] = {}
+        pendulum: SuspendedPayload | None = None
+        phases = [TruthPhase(0.0, current, (), None)]
         for ev in sorted(self.events, key=lambda e: e.t):
             if isinstance(ev, Attach):
                 current = current.with_payload(ev.payload)
-                attached[ev.payload.name] = ev.payload
+                rigid[ev.payload.name] = ev.payload
+            elif isinstance(ev, Hang):
+                pendulum = ev.payload
             elif isinstance(ev, Detach):
-                current = current.without_payload(attached.pop(ev.name))  # type: ignore[arg-type]
+                if pendulum is not None and ev.name == pendulum.name:
+                    pendulum = None
+                else:
+                    current = current.without_payload(rigid.pop(ev.name))  # type: ignore[arg-type]
             else:
                 continue
-            phases.append((ev.t, current, tuple(attached)))
+            names = tuple(rigid) + ((pendulum.name,) if pendulum is not None else ())
+            phases.append(TruthPhase(ev.t, current, names, pendulum))
         return phases
+
+
+@dataclass(frozen=True)
+class TruthPhase:
+    """The truth from time ``t`` on: rigid mass properties, payload names, hanging payload."""
+
+    t: float
+    mass: MassProperties
+    payloads: tuple[str, ...]
+    pendulum: SuspendedPayload | None
+
+    def hover_equivalent(self) -> MassProperties:
+        """Mass properties that load the rotors like this truth at rest (for checks)."""
+        if self.pendulum is None:
+            return self.mass
+        return self.mass.with_payload(self.pendulum.hanging_equivalent())

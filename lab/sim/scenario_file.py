@@ -24,7 +24,8 @@ from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe, load_airframe
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
-from lab.sim.events import Attach, Detach, Push
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.events import Attach, Detach, Hang, Push
 from lab.sim.reference import Hold, Reference, Steps, Waypoints
 from lab.sim.reference import Path as PathRef
 from lab.sim.scenario import CONTROLLERS, FlightVolume, InitialState, Rates, Scenario
@@ -65,6 +66,7 @@ _EVENT = {
     "attach": {"type", "t", "name", "mass", "position", "size"},
     "detach": {"type", "t", "name"},
     "push": {"type", "t", "duration", "force", "torque"},
+    "hang": {"type", "t", "name", "mass", "length", "position", "swing", "azimuth"},
 }
 
 
@@ -250,7 +252,7 @@ def _events(r: _Reader, raw: object, airframe: Airframe) -> tuple:
             raise r.error(name, ev, "must be a table")
         kind = ev.get("type")
         if kind not in _EVENT:
-            raise r.error(f"{name}.type", kind, "must be attach, detach or push")
+            raise r.error(f"{name}.type", kind, "must be attach, hang, detach or push")
         r.check_keys(ev, _EVENT[kind], name)
         t = r.number(ev, "t", name)
         try:
@@ -266,6 +268,22 @@ def _events(r: _Reader, raw: object, airframe: Airframe) -> tuple:
                     r.number(ev, "mass", name), position, size, str(ev.get("name", f"payload{i}"))
                 )
                 events.append(Attach(t, payload))
+            elif kind == "hang":
+                pos = ev.get("position")
+                if pos is None:
+                    raise r.error(f"{name}.position", pos, "missing key: a leg name or [x, y, z] m")
+                attach = (
+                    airframe.leg(pos) if isinstance(pos, str) else r.vector(ev, "position", name)
+                )
+                pend = SuspendedPayload(
+                    r.number(ev, "mass", name),
+                    r.number(ev, "length", name),
+                    np.asarray(attach),
+                    r.number(ev, "swing", name, 0.0),
+                    r.number(ev, "azimuth", name, 0.0),
+                    name=str(ev.get("name", f"pendulum{i}")),
+                )
+                events.append(Hang(t, pend))
             elif kind == "detach":
                 if "name" not in ev:
                     raise r.error(f"{name}.name", None, "missing key: the payload to drop")
