@@ -23,17 +23,17 @@ chromium:
 	@bash scripts/ensure-chromium
 
 test: $(STAMP) chromium
-	$(BIN)/ruff check lab tests lessons
-	$(BIN)/ruff format --check lab tests lessons
+	$(BIN)/ruff check lab tests benchmarks
+	$(BIN)/ruff format --check lab tests benchmarks
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check lab tests lessons
-	$(BIN)/ruff format --check lab tests lessons
+	$(BIN)/ruff check lab tests benchmarks
+	$(BIN)/ruff format --check lab tests benchmarks
 
 format: $(STAMP)
-	$(BIN)/ruff format lab tests lessons
-	$(BIN)/ruff check --fix lab tests lessons
+	$(BIN)/ruff format lab tests benchmarks
+	$(BIN)/ruff check --fix lab tests benchmarks
 
 bench: $(STAMP)
 	$(BIN)/l1lab bench
