@@ -12,9 +12,11 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
+from rich.table import Table as RichTable
 
 from lab.model.errors import ParameterError
 
@@ -23,6 +25,10 @@ err_console = Console(stderr=True)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from lab.lessons.lesson_file import find_lesson
+
+    if find_lesson(args.target) is not None:
+        return _run_lesson(args)
     from lab.sim.flight import simulate
     from lab.sim.scenario_file import load_scenario
 
@@ -48,6 +54,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_lesson(args: argparse.Namespace) -> int:
+    from lab.lessons.runner import print_result, run_lesson
+
+    result = run_lesson(args.target, quick=args.quick)
+    console.print(f"[bold]{result.title}[/]" + (" (quick run)" if result.quick else ""))
+    print_result(result, console)
+    out = Path(args.out or Path("out") / result.lesson)
+    written = result.write(out)
+    console.print(f"wrote {len(written)} files to {out}/ (figures, CSV, result.json)")
+    if args.json:
+        import shutil
+
+        shutil.copy(out / "result.json", args.json)
+    return 0
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from lab.sim.scenario_file import available_scenarios, load_scenario
 
@@ -59,6 +81,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
         sc = load_scenario(name)
         table.add_row(name, sc.controller, sc.description)
     console.print(table)
+    from lab.lessons.lesson_file import available_lessons, load_lesson
+
+    lessons = RichTable(title="lessons (l1lab run NAME [--out DIR] [--quick])")
+    lessons.add_column("name")
+    lessons.add_column("title")
+    for name in available_lessons():
+        lessons.add_row(name, load_lesson(name).title)
+    console.print(lessons)
     return 0
 
 
@@ -116,8 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="Quadrotor control with unknown mass properties: a teaching lab.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="fly a scenario (a built-in name or a TOML file)")
-    run.add_argument("target", help="scenario name (see 'l1lab list') or path to a .toml file")
+    run = sub.add_parser("run", help="run a lesson or fly a scenario (a name or a file)")
+    run.add_argument(
+        "target", help="lesson or scenario name (see 'l1lab list'), or a .md / .toml file"
+    )
+    run.add_argument("--out", metavar="DIR", help="lesson output folder (default out/NAME)")
+    run.add_argument("--quick", action="store_true", help="a shortened lesson run (for tests)")
     run.add_argument("--json", metavar="PATH", help="write the result summary as JSON")
     run.add_argument("--csv", metavar="PATH", help="write the time series as CSV")
     run.add_argument("--series", action="store_true", help="include the time series in --json")

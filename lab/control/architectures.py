@@ -4,7 +4,8 @@ Each is three SISO L1 blocks (x, y, z or roll, pitch, climb rate), composed with
 baseline controller of 7.1.1 and the onboard controller:
 
 - ``velocity`` (6.2.1, Fig. 6.2): an outer proportional loop turns the position error into a
-  desired velocity r = K (r_pos - y_pos); the L1 block acts on the measured inertial velocity
+  desired velocity r = K (r_pos - y_pos) (+ the reference velocity, see
+  :attr:`L1Config.velocity_feedforward`); the L1 block acts on the measured inertial velocity
   and its output u is the velocity the baseline then tracks (its damping term,
   a_cmd = 2 zeta / tau_xy (u - v), for x and y; u_z goes straight to the climb-rate command).
   Projection law, third-order filter (6.54) by default.
@@ -72,11 +73,17 @@ class L1Config:
         architecture: "velocity", "position" or "attitude".
         axes: tuning of the three axes (x, y, z; or roll, pitch, climb rate).
         K: outer proportional gains of the velocity architecture [1/s] (x, y, z).
+        velocity_feedforward: add the reference velocity to the outer loop's output,
+            r = K (r_pos - y_pos) + r_dot_des. The thesis adds the P loop around an L1 loop
+            that tracks a velocity profile "such that the system tracks a position
+            trajectory"; without the profile's own velocity a moving reference is followed
+            with a lag of 1/K = 2 s. It changes nothing for steps and hover.
     """
 
     architecture: str = "velocity"
     axes: tuple[L1AxisParams, L1AxisParams, L1AxisParams] | None = None
     K: tuple[float, float, float] = (0.5, 0.5, 0.35)
+    velocity_feedforward: bool = True
     _resolved: tuple = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -91,6 +98,11 @@ class L1Config:
         for i, k in enumerate(self.K):
             if not isinstance(k, int | float) or not math.isfinite(k) or k <= 0:
                 raise ParameterError(f"l1.K[{i}]", k, "the outer gain must be a finite number > 0")
+
+    def gains(self) -> np.ndarray:
+        """[K_x, K_y, K_z, ff_x, ff_y, ff_z] as the compiled loop reads them."""
+        ff = 1.0 if self.velocity_feedforward else 0.0
+        return np.array([*self.K, ff, ff, ff], dtype=float)
 
     def pack(self, T: float) -> np.ndarray:
         """Packed axis rows (3, L1P_SIZE) for sample time ``T``."""
@@ -132,7 +144,7 @@ def l1_outer_step(
     u = np.empty(3)
     if arch == ARCH_VELOCITY:
         for a in range(3):
-            r[a] = K[a] * (ref[a] - meas[a])
+            r[a] = K[a] * (ref[a] - meas[a]) + K[3 + a] * ref[3 + a]
             y[a] = meas[6 + a]
             u[a] = l1_axis_step(l1P[a], l1S[a], r[a], y[a])
         velocity_tracking(bg, gravity, bl_state, meas, u, ref[6], dt, cmd_out, acc)

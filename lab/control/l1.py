@@ -25,8 +25,13 @@ Per axis (SISO; the thesis's MIMO forms are diagonal, so three of these side by 
 
 Everything is discretised **exactly** at the L1 loop rate: the predictor and the filter by
 zero-order hold of their state-space forms (scipy ``expm``), so the discrete block has the
-same step response at the sample times as the continuous one. Parameters can change between
-steps (the app does this live): :func:`pack_l1_axis` is cheap and the state carries over.
+same step response at the sample times as the continuous one. The adaptation law is
+integrated semi-implicitly (sigma_hat first, then the predictor with it), which is stable for
+the thesis's large adaptation rates (:func:`max_stable_gamma`). With Gamma = 1000 the
+adaptation loop is lightly damped (about 46 rad/s, zeta 0.02 for m = 2.1), so measurement
+noise makes sigma_hat chatter; the low-pass filter C(s) keeps that chatter out of u.
+Parameters can change between steps (the app does this live): :func:`pack_l1_axis` is cheap
+and the state carries over.
 """
 
 from __future__ import annotations
@@ -146,8 +151,35 @@ def zoh(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]
     return E[:n, :n], E[:n, n]
 
 
+def max_stable_gamma(m: float, T: float) -> float:
+    """Largest adaptation rate for which the sampled projection law is stable.
+
+    Between samples sigma_hat is updated first (Euler, ``sigma += T Gamma Proj(...)``) and the
+    predictor then advanced exactly with the new sigma_hat. Against a plant equal to the
+    predictor the pair (y_tilde, sigma_hat) then obeys
+    ``z^2 - (1 + phi - Gamma T (1 - phi)) z + phi = 0`` with ``phi = e^{-m T}``, stable while
+    ``Gamma T (1 - phi) < 2 (1 + phi)``. (Updating the predictor first with the old
+    sigma_hat would give a root product of ``phi + Gamma T (1 - phi)``, unstable for the
+    thesis's Gamma = 1000 at 70 Hz.)
+    """
+    phi = math.exp(-m * T)
+    return 2.0 * (1.0 + phi) / (T * (1.0 - phi))
+
+
 def pack_l1_axis(p: L1AxisParams, T: float) -> np.ndarray:
-    """The packed row the compiled loop reads, for sample time ``T`` [s]."""
+    """The packed row the compiled loop reads, for sample time ``T`` [s].
+
+    Raises:
+        ParameterError: if ``Gamma`` is too large for the sample time (see
+            :func:`max_stable_gamma`).
+    """
+    if p.law == "projection" and p.Gamma >= max_stable_gamma(p.m, T):
+        raise ParameterError(
+            "l1.Gamma",
+            p.Gamma,
+            f"too large for the L1 loop rate {1 / T:.0f} Hz with m = {p.m:g}: the sampled "
+            f"adaptation would oscillate without bound; use Gamma < {max_stable_gamma(p.m, T):.4g}",
+        )
     row = np.zeros(L1P_SIZE)
     row[L1P_LAW] = _LAWS[p.law]
     row[L1P_GAMMA] = p.Gamma

@@ -98,7 +98,7 @@ class Flight:
         self.baseline_k = sc.baseline.kernel()
         l1 = sc.l1_config()
         self.l1_arch = ARCHITECTURES[l1.architecture]
-        self.l1K = np.asarray(l1.K, dtype=float)
+        self.l1K = l1.gains()
         self.l1P = l1.pack(self.outer_period * self.dt)
         self.fixed_forces = np.asarray(sc.fixed_forces, dtype=float)
         self.bounds = sc.volume.as_array()
@@ -218,7 +218,7 @@ class Flight:
             raise ParameterError(
                 "l1.architecture", config.architecture, "cannot change architecture mid-flight"
             )
-        self.l1K = np.asarray(config.K, dtype=float)
+        self.l1K = config.gains()
         self.l1P = config.pack(self.outer_period * self.dt)
 
     def result(self) -> Result:

@@ -59,7 +59,10 @@ _TOP = {
     "vehicle", "model", "reference", "events", "rates", "sensor", "initial", "volume",
     "onboard", "baseline", "l1",
 }  # fmt: skip
-_L1 = {"omega_c", "m", "Gamma", "sigma_max", "epsilon", "law", "filter_order", "K"}
+_L1 = {
+    "omega_c", "m", "Gamma", "sigma_max", "epsilon", "law", "filter_order", "K",
+    "velocity_feedforward",
+}  # fmt: skip
 _VEHICLE = {"airframe", "mass", "r_off", "J_cg", "J"}
 _REFERENCE = {"type", "position", "start", "steps", "points", "psi"}
 _EVENT = {
@@ -333,7 +336,10 @@ def _l1_section(r: _Reader, data: dict[str, Any], controller: str) -> L1Config |
                     raise r.error(f"l1.{key}", v, "must be a number")
                 axes[i] = dataclasses.replace(axes[i], **{key: v})
         K = tuple(float(k) for k in per_axis("K") or (0.5, 0.5, 0.35))  # type: ignore[arg-type]
-        return L1Config(arch, tuple(axes), K)  # type: ignore[arg-type]
+        ff = table.get("velocity_feedforward", True)
+        if not isinstance(ff, bool):
+            raise r.error("l1.velocity_feedforward", ff, "must be true or false")
+        return L1Config(arch, tuple(axes), K, ff)  # type: ignore[arg-type]
     except ParameterError as exc:
         if isinstance(exc, ScenarioFileError):
             raise
@@ -349,6 +355,11 @@ def scenario_from_text(text: str, path: str = "<scenario>") -> Scenario:
         raise ScenarioFileError(
             path, "file", _MISSING, f"not valid TOML ({exc})", int(m.group(1)) if m else None
         ) from None
+    return scenario_from_data(data, path, text)
+
+
+def scenario_from_data(data: dict[str, Any], path: str = "<scenario>", text: str = "") -> Scenario:
+    """Build a scenario from parsed TOML data (``text``, if given, locates lines)."""
     r = _Reader(path, text)
     r.check_keys(data, _TOP, "")
     if "duration" not in data:

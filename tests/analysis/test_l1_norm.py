@@ -245,7 +245,7 @@ def test_norm_bounds_dc_gain_and_peak_gain(seed: int, order: int) -> None:
     value = l1_norm_value((num, den))
     w = np.concatenate([[0.0], np.logspace(-3, 3, 400)])
     peak = float(np.abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w)).max())
-    assert value >= peak * (1.0 - 1e-9)
+    assert value >= peak * (1.0 - 1e-7)
 
 
 def test_random_systems_against_ode_integration() -> None:

@@ -143,3 +143,17 @@ def test_each_architecture_beats_the_baseline_after_the_clamp(controller):
     # sigma_hat moved to compensate the disturbance
     sig = np.abs(res.signals[res.t > 10, :3]).max()
     assert sig > 1e-3
+
+
+def test_the_stability_bound_of_the_sampled_adaptation_is_real():
+    from lab.control.l1 import max_stable_gamma
+
+    bound = max_stable_gamma(2.1, T)
+    assert bound > 1000.0  # the thesis's Gamma = 1000 at 70 Hz is inside it
+    with pytest.raises(ParameterError, match="too large for the L1 loop rate"):
+        pack_l1_axis(L1AxisParams(Gamma=1.01 * bound), T)
+    # just inside the bound sigma_hat stays bounded; beyond it (projection off) it would grow
+    ok = fly_axis(
+        L1AxisParams(Gamma=0.95 * bound, sigma_max=1e9), lambda k: 0.5, lambda k: 0.0, 2000
+    )
+    assert np.all(np.isfinite(ok)) and np.max(np.abs(ok[-200:, 2])) < 1.0

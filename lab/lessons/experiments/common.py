@@ -1,0 +1,92 @@
+"""Helpers shared by the experiments: scenarios from front matter, figures, ordering notes."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from lab.lessons.lesson_file import Lesson
+from lab.lessons.style import color, label
+from lab.model.errors import ParameterError
+from lab.sim.result import Result
+from lab.sim.scenario import Scenario
+from lab.sim.scenario_file import scenario_from_data
+
+
+def lesson_scenario(lesson: Lesson, quick: bool, key: str = "scenario") -> Scenario:
+    """The scenario of a lesson's ``[scenario]`` table (``quick_duration`` under --quick)."""
+    data = dict(lesson.settings.get(key, {}))
+    if "duration" not in data:
+        raise ParameterError(f"{lesson.name}: {key}.duration", None, "missing in the lesson")
+    if quick and "quick_duration" in lesson.settings:
+        data["duration"] = float(lesson.settings["quick_duration"])
+        events = [e for e in data.get("events", []) if e.get("t", 0.0) <= data["duration"]]
+        data["events"] = events
+    return scenario_from_data(data, f"{lesson.path}: [{key}]")
+
+
+def with_controller(sc: Scenario, controller: str) -> Scenario:
+    return dataclasses.replace(sc, controller=controller, name=f"{sc.name}-{controller}", l1=None)
+
+
+def window(lesson: Lesson, sc: Scenario) -> tuple[float, float]:
+    """The metric window [t0, t1) in seconds, clipped to the flight."""
+    t0, t1 = lesson.settings.get("window", [0.0, sc.duration])
+    return float(t0), float(min(t1, sc.duration))
+
+
+def plot_positions(results: dict[str, Result], title: str) -> plt.Figure:
+    """x, y, z against time for each controller, with the reference (thesis Figs. 7.3-7.5)."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    first = next(iter(results.values()))
+    for i, ax in enumerate(axes):
+        ax.plot(first.t, first.ref[:, i], "--", color=color("reference"), label=label("reference"))
+        for key, res in results.items():
+            ax.plot(res.t, res.x[:, i], color=color(key), label=label(key), lw=1.3)
+        ax.set_ylabel("xyz"[i] + " [m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_signals(results: dict[str, Result], prefix: str, title: str) -> plt.Figure:
+    """A named L1 signal (``sigma_hat`` or ``u``) per axis for each L1 controller."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+    for key, res in results.items():
+        names = [n for n in res.signal_names if n.startswith(prefix + "_")]
+        for i, n in enumerate(names[:3]):
+            axes[i].plot(res.t, res.signal(n), color=color(key), label=f"{label(key)}: {n}", lw=1.2)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=7)
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def ordering(values: dict[str, float]) -> list[str]:
+    """Keys from best (smallest) to worst."""
+    return [k for k, _ in sorted(values.items(), key=lambda kv: kv[1])]
+
+
+def ordering_note(metric: str, lab: dict[str, float], thesis: dict[str, float]) -> str:
+    """A sentence comparing the lab's ranking with the thesis's."""
+    common = [k for k in lab if k in thesis]
+    a = [k for k in ordering({k: lab[k] for k in common})]
+    b = [k for k in ordering({k: thesis[k] for k in common})]
+    fmt = " < ".join
+    if a == b:
+        return f"{metric}: the lab ranks the controllers as the thesis does ({fmt(a)})."
+    return f"{metric}: the lab ranks {fmt(a)}; the thesis ranks {fmt(b)}."
+
+
+def finite(x: Any) -> float:
+    v = float(x)
+    return v if np.isfinite(v) else float("nan")

@@ -1,0 +1,38 @@
+"""Figure style shared by every lesson: the thesis's colours (Figs. 7.3-7.10)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+#: thesis colours: position L1 blue, velocity L1 purple, attitude L1 yellow,
+#: baseline green, reference red
+COLORS = {
+    "l1_position": "#1f4fd8",
+    "l1_velocity": "#7b2cbf",
+    "l1_attitude": "#e0a800",
+    "baseline": "#2a9d3a",
+    "reference": "#d62828",
+    "pd_ilc": "#2a9d3a",
+    "l1_ilc": "#7b2cbf",
+}
+
+LABELS = {
+    "l1_position": "position-based L1",
+    "l1_velocity": "velocity-based L1",
+    "l1_attitude": "attitude-based L1",
+    "baseline": "baseline nonlinear",
+    "reference": "reference",
+    "pd_ilc": "PD-ILC",
+    "l1_ilc": "L1-ILC",
+}
+
+
+def color(key: str) -> str:
+    """The thesis colour of a controller (grey for anything else)."""
+    return COLORS.get(key, "#555555")
+
+
+def label(key: str) -> str:
+    return LABELS.get(key, key)

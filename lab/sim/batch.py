@@ -1,0 +1,69 @@
+"""Many flights at once: sweeps and comparisons on every local core.
+
+Flights are independent, so a batch is spread over worker processes (``fork``: the workers
+inherit the compiled loop, so nothing is compiled twice). Results come back in input order
+and are bit-identical to flying the same scenarios one by one.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+from tqdm import tqdm
+
+from lab.sim.flight import simulate
+from lab.sim.result import Result
+from lab.sim.scenario import Scenario
+
+
+def _fly(job: tuple[Scenario, Callable[[Result], Any] | None]) -> Any:
+    scenario, reduce = job
+    res = simulate(scenario)
+    return res if reduce is None else reduce(res)
+
+
+def default_workers() -> int:
+    """All local cores."""
+    return max(1, os.cpu_count() or 1)
+
+
+def run_many(
+    scenarios: Sequence[Scenario],
+    reduce: Callable[[Result], Any] | None = None,
+    workers: int | None = None,
+    progress: str | None = None,
+) -> list[Any]:
+    """Fly every scenario; return the results (or ``reduce(result)``) in input order.
+
+    Args:
+        scenarios: the flights.
+        reduce: a module-level function applied to each result in the worker (so that only
+            what is needed travels back, e.g. one cost number per flight).
+        workers: processes to use (default: all cores; 1 runs in this process).
+        progress: a label to show a progress bar on stderr (None: no bar).
+    """
+    workers = default_workers() if workers is None else max(1, workers)
+    jobs = [(sc, reduce) for sc in scenarios]
+    bar = tqdm(total=len(jobs), desc=progress, disable=progress is None, leave=False)
+    try:
+        if workers == 1 or len(jobs) <= 1:
+            out = []
+            for job in jobs:
+                out.append(_fly(job))
+                bar.update()
+            return out
+        simulate(scenarios[0])  # make sure the compiled loop is loaded before forking
+        ctx = mp.get_context("fork")
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+            out = []
+            chunk = max(1, len(jobs) // (4 * workers))
+            for r in pool.map(_fly, jobs, chunksize=chunk):
+                out.append(r)
+                bar.update()
+            return out
+    finally:
+        bar.close()
