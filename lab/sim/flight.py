@@ -11,6 +11,7 @@ properties and payload events, the controllers' model from ``Scenario.model`` al
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -22,10 +23,11 @@ from lab.control.onboard import ONBOARD_STATE_SIZE
 from lab.model.dynamics import X_SIZE, pack_vehicle
 from lab.model.equilibrium import hover_trim, require_hover
 from lab.model.errors import ParameterError
-from lab.model.mass_properties import MassProperties
+from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.sim import kernel as K
-from lab.sim.events import Push
+from lab.sim.events import Attach, Push
+from lab.sim.reference import Reference
 from lab.sim.result import Result, signal_names
 from lab.sim.scenario import Scenario
 from lab.sim.sensors import NoiseStream
@@ -75,7 +77,10 @@ class Flight:
                 require_hover(phase.hover_equivalent(), rot, sc.gravity)
             require_hover(sc.model, rot, sc.gravity)
         phases = sc.truth_phases()
-        self.phase_info = phases
+        self.phase_info = list(phases)
+        self._attached: dict[str, RigidPayload] = {
+            e.payload.name: e.payload for e in sc.events if isinstance(e, Attach)
+        }
         self.phases = np.array([self._pack(ph.mass, ph.pendulum) for ph in phases])
         self.phase_steps = np.array([round(ph.t / self.dt) for ph in phases], dtype=np.int64)
         self.pulses = np.array(
@@ -220,6 +225,101 @@ class Flight:
             )
         self.l1K = config.gains()
         self.l1P = config.pack(self.outer_period * self.dt)
+        self.scenario = dataclasses.replace(self.scenario, l1=config)
+
+    # ------------------------------------------------------------------ live changes
+    # The browser app changes a flight while it flies. Each change is validated first and
+    # applied only if it is possible, so a refused change leaves the flight as it was.
+    # They change the truth (what is flown) or the commands, never the controllers' model.
+
+    def _replace_phase(self, mass: MassProperties, pendulum: SuspendedPayload | None,
+                       payloads: tuple[str, ...], check_hover: bool) -> None:  # fmt: skip
+        from lab.sim.scenario import TruthPhase
+
+        i = int(self.clock[K.CLK_PHASE])
+        phase = TruthPhase(self.t, mass, payloads, pendulum)
+        if check_hover:
+            require_hover(
+                phase.hover_equivalent(), self.scenario.airframe.rotor, self.scenario.gravity
+            )
+        had_bob = self.phases[i, K.VP_PEND_M] > 0.0
+        self.phases[i] = self._pack(mass, pendulum)
+        self.phase_info[i] = phase
+        if pendulum is not None and not had_bob:
+            K.place_bob(self.x, self.phases[i])
+
+    def set_truth_mass(self, mass: MassProperties, check_hover: bool = True) -> None:
+        """Replace the true rigid mass properties now (raises if the rotors cannot hover it)."""
+        ph = self.phase_info[int(self.clock[K.CLK_PHASE])]
+        self._replace_phase(mass, ph.pendulum, ph.payloads, check_hover)
+
+    def attach(self, payload: RigidPayload, check_hover: bool = True) -> None:
+        """Fix a rigid payload to the true airframe now."""
+        ph = self.phase_info[int(self.clock[K.CLK_PHASE])]
+        if payload.name in ph.payloads:
+            raise ParameterError("payload.name", payload.name, "a payload of this name is attached")
+        self._attached[payload.name] = payload
+        try:
+            self._replace_phase(
+                ph.mass.with_payload(payload),
+                ph.pendulum,
+                (*ph.payloads, payload.name),
+                check_hover,
+            )
+        except ParameterError:
+            del self._attached[payload.name]
+            raise
+
+    def hang(self, payload: SuspendedPayload, check_hover: bool = True) -> None:
+        """Hang a payload on its string from the airframe now (one at a time)."""
+        ph = self.phase_info[int(self.clock[K.CLK_PHASE])]
+        if ph.pendulum is not None:
+            raise ParameterError("pendulum", payload.name, "a suspended payload already hangs here")
+        self._replace_phase(ph.mass, payload, (*ph.payloads, payload.name), check_hover)
+
+    def detach(self, name: str) -> None:
+        """Drop the attached or hanging payload ``name`` now."""
+        ph = self.phase_info[int(self.clock[K.CLK_PHASE])]
+        if name not in ph.payloads:
+            raise ParameterError(
+                "payload", name, f"not attached; attached now: {list(ph.payloads)}"
+            )
+        names = tuple(n for n in ph.payloads if n != name)
+        if ph.pendulum is not None and ph.pendulum.name == name:
+            self._replace_phase(ph.mass, None, names, False)
+            return
+        payload = self._attached.pop(name, None)
+        if payload is None:
+            raise ParameterError("payload", name, "was attached by a scheduled event; wait for it")
+        self._replace_phase(ph.mass.without_payload(payload), ph.pendulum, names, False)
+
+    def push(self, force_I: np.ndarray, torque_B: np.ndarray | None = None,
+             duration: float = 0.1) -> None:  # fmt: skip
+        """Apply an external force (inertial, at O_B) and torque (body) from now on."""
+        torque = np.zeros(3) if torque_B is None else np.asarray(torque_B, dtype=float)
+        ev = Push(self.t, duration, np.asarray(force_I, dtype=float), torque)
+        k = int(self.clock[K.CLK_STEP])
+        row = [k, k + round(ev.duration / self.dt), *ev.force_I, *ev.torque_B]
+        self.pulses = np.vstack([self.pulses[self.pulses[:, 1] > k], row])
+
+    def set_reference(self, reference: Reference) -> None:
+        """Fly a new reference from now on (its clock is the flight's clock)."""
+        reference.sample(np.array([self.t]))  # validate before switching
+        self.scenario = dataclasses.replace(self.scenario, reference=reference)
+
+    def set_controller(self, controller: str, l1: L1Config | None = None) -> None:
+        """Switch the controller stack now; the new controller starts from a clean state."""
+        sc = dataclasses.replace(self.scenario, controller=controller, l1=l1)
+        config = sc.l1_config()  # validates the name and the architecture
+        if controller == "motors":
+            raise ParameterError("controller", controller, "cannot switch to motors mid-flight")
+        self.scenario = sc
+        self.stack = _STACKS[controller]
+        self.l1_arch = ARCHITECTURES[config.architecture]
+        self.l1K = config.gains()
+        self.l1P = config.pack(self.outer_period * self.dt)
+        self.l1S[:] = 0.0
+        self.bl_state[:] = 0.0
 
     def result(self) -> Result:
         """The recorded flight so far."""

@@ -1,0 +1,67 @@
+"""Live changes to a flight (what the browser app does): applied when possible, refused
+with a reason otherwise, and the flight left as it was."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lab.control.architectures import L1Config
+from lab.control.l1 import L1AxisParams
+from lab.model.errors import InfeasibleHoverError, ParameterError
+from lab.model.mass_properties import MassProperties, RigidPayload
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.flight import Flight
+from lab.sim.reference import Hold
+from lab.sim.scenario import Scenario
+
+
+@pytest.fixture
+def flight():
+    f = Flight(Scenario(controller="l1_velocity", reference=Hold((0, 0, 1)), duration=60.0))
+    f.advance(1.0)
+    return f
+
+
+def test_attach_and_detach_change_the_truth_only(flight, ardrone):
+    model = flight.model.copy()
+    clamp = RigidPayload(0.063, ardrone.leg("aft_right"), name="clamp")
+    flight.attach(clamp)
+    assert flight.truth_now().m == pytest.approx(0.492) and flight.payloads == ("clamp",)
+    flight.advance(5.0)
+    assert np.any(np.abs(flight.l1S[:, 1]) > 1e-3)  # sigma_hat moved
+    flight.detach("clamp")
+    assert flight.truth_now().almost_equal(ardrone.mass, tol=1e-12)
+    assert np.array_equal(flight.model, model)
+
+
+def test_impossible_changes_are_refused_and_leave_the_flight_as_it_was(flight, ardrone):
+    before = flight.phases.copy()
+    with pytest.raises(InfeasibleHoverError, match="cannot hover"):
+        flight.attach(RigidPayload(3.0, (0.0, 0.0, 0.0), name="anvil"))
+    with pytest.raises(InfeasibleHoverError):
+        flight.set_truth_mass(MassProperties.from_cg_inertia(0.43, (0.15, 0, 0), (3e-3, 3e-3, 5e-3)))
+    with pytest.raises(ParameterError, match="not attached"):
+        flight.detach("nothing")
+    with pytest.raises(ParameterError, match="unknown controller"):
+        flight.set_controller("pid")
+    with pytest.raises(ParameterError, match="cutoff"):
+        flight.set_l1(L1Config("velocity", (L1AxisParams(omega_c=-1),) * 3))
+    assert np.array_equal(flight.phases, before) and flight.payloads == ()
+    flight.advance(1.0)
+    assert flight.running
+
+
+def test_hang_a_pendulum_push_and_switch_controller(flight, ardrone):
+    flight.hang(SuspendedPayload(0.05, 0.55, ardrone.leg("back_left"), name="bob"))
+    flight.advance(0.5)
+    assert flight.bob_position[2] < flight.x[2] - 0.5
+    flight.push((2.0, 0.0, 0.0), duration=0.2)
+    x0 = flight.x[0]
+    flight.advance(0.5)
+    assert flight.x[0] > x0 + 0.01
+    flight.set_controller("baseline")
+    flight.set_reference(Hold((0.5, 0.0, 1.2)))
+    flight.advance(8.0)
+    assert flight.running
+    assert np.linalg.norm(flight.x[:3] - [0.5, 0.0, 1.2]) < 0.4
