@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from lab.model.airframe import Airframe, load_airframe
+
 # property tests draw the same examples on every run, so CI cannot flake on a new draw
 settings.register_profile("lab", derandomize=True, deadline=None, print_blob=True)
 settings.load_profile("lab")
-
-from lab.model.airframe import Airframe, load_airframe
 
 
 @pytest.fixture(scope="session")

@@ -58,7 +58,7 @@ N_AXES = 3
 
 
 def l1_reference_model(
-    m: float, K: float, omega_c: float, filter_order: int = 3
+    m: float, K: float, omega_c: float, filter_order: int = 3, velocity_feedforward: bool = False
 ) -> control.TransferFunction:
     """The L1 velocity-architecture closed loop from position reference to position.
 
@@ -75,6 +75,10 @@ def l1_reference_model(
         filter_order: 3 for ``C(s) = (3 wc^2 s + wc^3) / (s + wc)^3`` (6.54), 1 for
             ``C(s) = wc / (s + wc)``, or 0 for ``C(s) = 1`` (6.55), which gives
             ``T = m K / (s^2 + m s + m K)``.
+        velocity_feedforward: the outer loop also passes the reference velocity,
+            r_1 = K (r_2 - y_2) + r_2_dot (the lab's default, see
+            :class:`lab.control.architectures.L1Config`); then
+            ``T(s) = C M (s + K) / (s + K C M)``: same poles, one more zero.
 
     Returns:
         ``T(s)`` as a continuous-time SISO transfer function.
@@ -99,7 +103,8 @@ def l1_reference_model(
     open_num = m * K * c_num  # K C(s) M(s) numerator
     open_den = np.polymul(np.polymul([1.0, 0.0], [1.0, m]), c_den)  # s (s + m) den_C(s)
     den = np.polyadd(open_den, open_num)
-    return control.tf(open_num, den)
+    num = np.polymul(open_num / K, [1.0, K]) if velocity_feedforward else open_num
+    return control.tf(num, den)
 
 
 def pd_model(tau: float = 0.7, zeta: float = 0.707) -> control.TransferFunction:

@@ -67,3 +67,40 @@ def run_many(
             return out
     finally:
         bar.close()
+
+
+def _call(job: tuple[Callable[..., Any], tuple[Any, ...]]) -> Any:
+    fn, args = job
+    return fn(*args)
+
+
+def run_jobs(
+    fn: Callable[..., Any],
+    arg_tuples: Sequence[tuple[Any, ...]],
+    workers: int | None = None,
+    progress: str | None = None,
+) -> list[Any]:
+    """Call ``fn(*args)`` for each tuple on the local cores; results in input order.
+
+    For work that is more than one flight (an ILC set learns over ten flights in a row):
+    ``fn`` must be a module-level function so the workers can find it.
+    """
+    workers = default_workers() if workers is None else max(1, workers)
+    jobs = [(fn, a) for a in arg_tuples]
+    bar = tqdm(total=len(jobs), desc=progress, disable=progress is None, leave=False)
+    try:
+        if workers == 1 or len(jobs) <= 1:
+            out = []
+            for job in jobs:
+                out.append(_call(job))
+                bar.update()
+            return out
+        ctx = mp.get_context("fork")
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+            out = []
+            for r in pool.map(_call, jobs):
+                out.append(r)
+                bar.update()
+            return out
+    finally:
+        bar.close()

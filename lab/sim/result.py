@@ -95,11 +95,20 @@ class Result:
         return float(np.mean(self.position_error()[sel])) if np.any(sel) else float("nan")
 
     def cost(self, t0: float = 0.0, t1: float | None = None) -> float:
-        """Eq. 7.9: mean of 3 |r_des - y| + |u| over [t0, t1), u the command vector."""
+        """Eq. 7.9: mean of 3 |r_des - y| + |u| over [t0, t1).
+
+        ``u`` is the L1 controller's control input (u_x, u_y, u_z: "the control inputs from
+        the L1 controller", thesis 7.5) for an L1 stack, else the commands to the onboard
+        controller.
+        """
         sel = self._window(t0, t1)
         if not np.any(sel):
             return float("nan")
-        u = np.linalg.norm(self.cmd[sel], axis=1)
+        if "u_x" in self.signal_names or "u_phi" in self.signal_names:
+            i = self.signal_names.index("u_x" if "u_x" in self.signal_names else "u_phi")
+            u = np.linalg.norm(self.signals[sel, i : i + 3], axis=1)
+        else:
+            u = np.linalg.norm(self.cmd[sel], axis=1)
         return float(np.mean(3.0 * self.position_error()[sel] + u))
 
     def metrics(self, t0: float = 0.0, t1: float | None = None) -> dict[str, float]:

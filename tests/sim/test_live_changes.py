@@ -40,7 +40,9 @@ def test_impossible_changes_are_refused_and_leave_the_flight_as_it_was(flight, a
     with pytest.raises(InfeasibleHoverError, match="cannot hover"):
         flight.attach(RigidPayload(3.0, (0.0, 0.0, 0.0), name="anvil"))
     with pytest.raises(InfeasibleHoverError):
-        flight.set_truth_mass(MassProperties.from_cg_inertia(0.43, (0.15, 0, 0), (3e-3, 3e-3, 5e-3)))
+        flight.set_truth_mass(
+            MassProperties.from_cg_inertia(0.43, (0.15, 0, 0), (3e-3, 3e-3, 5e-3))
+        )
     with pytest.raises(ParameterError, match="not attached"):
         flight.detach("nothing")
     with pytest.raises(ParameterError, match="unknown controller"):

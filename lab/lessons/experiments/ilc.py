@@ -1,0 +1,303 @@
+"""Experiment ``ilc``: L1-ILC against PD-ILC (thesis 7.4, Table 7.2, Figs. 7.7-7.9).
+
+Design (documented here because the thesis leaves it to its reference [44]):
+
+- **Trajectory** r*_2: a smooth three-dimensional figure-eight that starts and ends at rest
+  at the centre (a lead-in at rest so the ILC's first samples carry no error it cannot
+  remove).
+- **What the ILC changes**: the position reference r_2 fed to the controller (its velocity
+  feed-forward follows it). The error is E = y_2 - r*_2 on a 20 Hz grid, metric eq. 7.8.
+- **Lifted models** (``lab.control.ilc``): for L1-ILC the L1 reference system of the
+  velocity architecture, T = C M (s + K) / (s + K C M), per axis with the default tuning;
+  for PD-ILC a model of the PD baseline loop (instant acceleration, eqs. 7.1 and 7.6). Both
+  are models of what the loop *should* do; the simulated truth differs from both.
+- **Kalman filter and update**: the random-walk disturbance filter and the bounded,
+  slope-regularised least-squares update of ``LiftedILC`` with the lesson's settings.
+- **Experiment**: 10 learning iterations on the nominal vehicle; then the 50 g bob is hung
+  on a 55 cm string below the back-left leg (a coupled pendulum, not a rigid mass), and
+  (a) learning goes on for 10 more iterations, in 5 sets, and (b) the iteration-10 input is
+  replayed 10 times, in 5 sets. Sets differ in their sensor-noise seeds and in the bob's
+  initial swing, so that their spread measures repeatability.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+
+from lab.control.architectures import default_axes
+from lab.control.ilc import ILCParams, LiftedILC, l1_reference_model, mean_error, pd_model
+from lab.lessons.lesson_file import Lesson
+from lab.lessons.result import LessonResult, Table
+from lab.lessons.style import color, label
+from lab.model.airframe import load_airframe
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.batch import run_jobs
+from lab.sim.events import Hang
+from lab.sim.flight import simulate
+from lab.sim.reference import Path, Reference
+from lab.sim.scenario import Scenario
+
+FRAMEWORKS = {"pd_ilc": "baseline", "l1_ilc": "l1_velocity"}
+
+
+@dataclass(frozen=True)
+class LearnedReference(Reference):
+    """The desired trajectory plus the ILC's correction (held linearly between samples)."""
+
+    base: Reference
+    times: np.ndarray
+    correction: np.ndarray  # (N, 3) at ``times``
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        out = self.base.sample(t).copy()
+        for a in range(3):
+            du = self.correction[:, a]
+            out[:, a] += np.interp(t, self.times, du, left=0.0, right=du[-1])
+            slope = np.gradient(du, self.times)
+            out[:, 3 + a] += np.interp(t, self.times, slope, left=0.0, right=0.0)
+        return out
+
+
+def figure_eight(settings: dict) -> tuple[Path, float]:
+    """The desired trajectory r*_2 and the flight duration [s]."""
+    tr = settings.get("trajectory", {})
+    duration = float(tr.get("duration", 16.0))
+    lead = float(tr.get("lead_in", 2.0))
+    ramp = float(tr.get("ramp", 2.0))
+    period = float(tr.get("period", 10.0))
+    amp = np.array(tr.get("amplitude", [1.0, 0.6, 0.3]), dtype=float)
+    centre = np.array(tr.get("centre", [0.0, 0.0, 1.5]), dtype=float)
+    t = np.arange(0.0, duration + 1e-9, 0.02)
+    end = duration - 1.0
+
+    def smooth(u: np.ndarray) -> np.ndarray:
+        u = np.clip(u, 0.0, 1.0)
+        return u**3 * (10 - 15 * u + 6 * u**2)
+
+    env = smooth((t - lead) / ramp) * smooth((end - t) / ramp)
+    w = 2 * np.pi / period
+    tau = t - lead
+    shape = np.stack([np.sin(w * tau), np.sin(2 * w * tau), np.sin(w * tau + 0.8) - np.sin(0.8)], 1)
+    pos = centre + env[:, None] * amp * shape
+    return Path(tuple(t), tuple(map(tuple, pos))), duration
+
+
+def models(framework: str) -> list[ct.TransferFunction]:
+    """The lifted-model transfer functions per axis (see the module docstring)."""
+    if framework == "l1_ilc":
+        axes = default_axes("velocity")
+        K = (0.5, 0.5, 0.35)
+        return [
+            l1_reference_model(a.m, k, a.omega_c, a.filter_order, velocity_feedforward=True)
+            for a, k in zip(axes, K, strict=True)
+        ]
+    k_z = 1.0 / 0.7**2  # eq. 7.6: climb-rate command (z_des - z) / tau_z^2
+    return [pd_model(0.7, 0.707), pd_model(0.7, 0.707), ct.tf([k_z], [1.0, k_z])]
+
+
+def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
+        grid_out: np.ndarray, correction: np.ndarray, pendulum: SuspendedPayload | None,
+        seed: int) -> np.ndarray:  # fmt: skip
+    """One iteration: fly r*_2 + correction; return E = y_2 - r*_2 on the output grid."""
+    ref = LearnedReference(traj, grid_in, correction)
+    events = (Hang(0.0, pendulum),) if pendulum is not None else ()
+    sc = Scenario(
+        name=f"ilc-{framework}",
+        controller=FRAMEWORKS[framework],
+        reference=ref,
+        duration=duration,
+        seed=seed,
+        events=events,
+    )
+    res = simulate(sc)
+    if not res.completed:
+        raise RuntimeError(f"{framework} iteration stopped: {res.stop_reason}")
+    y = np.stack([np.interp(grid_out, res.t, res.x[:, a]) for a in range(3)], 1)
+    return y - traj.sample(grid_out)[:, :3]
+
+
+def model_predicted_error(ilc: LiftedILC, traj: Reference) -> np.ndarray:
+    """The error the lifted model predicts with no correction, F r*_in - r*_out (N, 3).
+
+    Feeding it to the ILC before the first flight computes the initial input from the model
+    (the L1-ILC journal paper: "the first attempt is already precise when the initial input
+    is computed from the reference model"). Each framework uses its own model.
+    """
+    r_in = traj.sample(ilc.input_times)[:, :3]
+    r_out = traj.sample(ilc.output_times)[:, :3]
+    return np.column_stack([ilc.lifted(a) @ r_in[:, a] - r_out[:, a] for a in range(3)])
+
+
+def learn(framework: str, traj: Reference, duration: float, ilc: LiftedILC,
+          iterations: int, pendulum: SuspendedPayload | None, seed0: int,
+          learning: bool = True,
+          prior_from_model: bool = False) -> tuple[list[float], LiftedILC, np.ndarray]:  # fmt: skip
+    """Fly ``iterations`` iterations (learning between them, or replaying the correction)."""
+    errors = []
+    E = None
+    if learning and prior_from_model and ilc.iteration == 0:
+        ilc.update(model_predicted_error(ilc, traj))
+    for j in range(iterations):
+        E = fly(framework, traj, duration, ilc.input_times, ilc.output_times,
+                ilc.correction, pendulum, seed0 + j)  # fmt: skip
+        errors.append(mean_error(E))
+        if learning:
+            ilc.update(E)
+    return errors, ilc, E  # type: ignore[return-value]
+
+
+def _set_job(framework: str, traj: Reference, duration: float, ilc: LiftedILC, iterations: int,
+             pendulum: SuspendedPayload, seed0: int, learning: bool) -> list[float]:  # fmt: skip
+    return learn(framework, traj, duration, ilc, iterations, pendulum, seed0, learning)[0]
+
+
+def run(lesson: Lesson, quick: bool = False) -> LessonResult:
+    st = lesson.settings
+    traj, duration = figure_eight(st)
+    n_it = int(st.get("quick_iterations", 3) if quick else st.get("iterations", 10))
+    n_sets = int(st.get("quick_sets", 2) if quick else st.get("sets", 5))
+    params = ILCParams(**st.get("ilc", {}))
+    N = round(duration / params.Ts)
+    pend_cfg = st.get("pendulum", {})
+    leg = load_airframe().leg(pend_cfg.get("leg", "back_left"))
+    swings = np.linspace(0.05, float(pend_cfg.get("swing_max", 0.25)), n_sets)
+
+    def bob(i: int) -> SuspendedPayload:
+        return SuspendedPayload(
+            float(pend_cfg.get("mass", 0.05)), float(pend_cfg.get("length", 0.55)), leg,
+            swing=float(swings[i]), azimuth=1.3 * i, name="pendulum",
+        )  # fmt: skip
+
+    prior = bool(st.get("initial_input_from_model", True))
+    # phase A: learn on the nominal vehicle (both frameworks in parallel)
+    fresh = {fw: LiftedILC(models(fw), N, params) for fw in FRAMEWORKS}
+    phase_a = run_jobs(
+        learn,
+        [(fw, traj, duration, fresh[fw], n_it, None, 1000, True, prior) for fw in FRAMEWORKS],
+        progress=f"{lesson.name}: learning",
+    )
+    learned = {fw: r for fw, r in zip(FRAMEWORKS, phase_a, strict=True)}
+    # phases B (learning goes on) and C (the iteration-n input replayed), with the pendulum
+    jobs, keys = [], []
+    for fw in FRAMEWORKS:
+        for mode in ("continue", "repeat"):
+            for i in range(n_sets):
+                keys.append((fw, mode, i))
+                jobs.append((fw, traj, duration, copy.deepcopy(learned[fw][1]), n_it, bob(i),
+                             5000 + 100 * i + (0 if mode == "continue" else 50),
+                             mode == "continue"))  # fmt: skip
+    outcomes = dict(
+        zip(keys, run_jobs(_set_job, jobs, progress=f"{lesson.name}: sets"), strict=True)
+    )
+
+    out = LessonResult(lesson.name, lesson.title, quick=quick)
+    error_m, set_std, rows, cont, rep = {}, {}, [], {}, {}
+    for fw in FRAMEWORKS:
+        before = learned[fw][0]
+        cont[fw] = np.array([outcomes[(fw, "continue", i)] for i in range(n_sets)])
+        rep[fw] = np.array([outcomes[(fw, "repeat", i)] for i in range(n_sets)])
+        error_m[fw] = before + list(cont[fw][0])
+        set_std[fw] = float(np.max(np.std(cont[fw], axis=0)))
+        rows.append([
+            label(fw), round(before[-1], 4), round(cont[fw][0, 0], 4),
+            round(float(np.mean(cont[fw][:, 0])), 4), round(set_std[fw], 4),
+            round(float(np.mean(rep[fw])), 4),
+        ])  # fmt: skip
+    thesis = st.get("thesis", {})
+    for row, fw in zip(rows, FRAMEWORKS, strict=True):
+        th = thesis.get(fw, {})
+        row.insert(2, th.get("it10", "-"))
+        row.insert(4, th.get("it11", "-"))
+        row.insert(6, th.get("mean_it11", "-"))
+        row.insert(8, th.get("max_std", "-"))
+        row.append(th.get("repeat_mean", "-"))
+    out.tables.append(
+        Table(
+            f"Table 7.2: disturbance (pendulum) applied after iteration {n_it}",
+            [
+                "framework",
+                f"it. {n_it}",
+                "thesis",
+                f"it. {n_it + 1}",
+                "thesis",
+                f"mean it. {n_it + 1} ({n_sets} sets)",
+                "thesis",
+                "max std",
+                "thesis",
+                "repeat: mean",
+                "thesis",
+            ],
+            rows,
+        )
+    )
+    out.metrics = {
+        "error_m": error_m,
+        "set_std_m": set_std,
+        "repeat_mean_m": {fw: float(np.mean(rep[fw])) for fw in FRAMEWORKS},
+        "repeat_std_min_m": {fw: float(np.min(np.std(rep[fw], axis=0))) for fw in FRAMEWORKS},
+        "repeat_std_max_m": {fw: float(np.max(np.std(rep[fw], axis=0))) for fw in FRAMEWORKS},
+        "iterations": n_it,
+        "sets": n_sets,
+        "ratio_it11_it10": {fw: error_m[fw][n_it] / error_m[fw][n_it - 1] for fw in FRAMEWORKS},
+    }
+    for fw in FRAMEWORKS:
+        e = error_m[fw]
+        out.notes.append(
+            f"{label(fw)}: {e[n_it - 1]:.3f} m at iteration {n_it}, {e[n_it]:.3f} m at "
+            f"iteration {n_it + 1} with the pendulum (x{e[n_it] / e[n_it - 1]:.1f}, "
+            f"+{e[n_it] - e[n_it - 1]:.3f} m); replaying the learned input: "
+            f"{out.metrics['repeat_mean_m'][fw]:.3f} m"
+        )
+    out.notes.append(
+        "Where the lab differs from the thesis: the simulated loop repeats itself far better "
+        "than a real flight (no gusts, no battery sag, clean motion capture), so both "
+        "frameworks learn down to about a centimetre, well below the thesis's 0.09-0.13 m. "
+        "Against that floor even the L1-ILC's small increase is a large ratio; compare the "
+        "absolute increases instead. The swinging bob (period about 1.5 s, 4.2 rad/s) is above "
+        "the L1 filter's bandwidth, so part of its pull remains even for L1-ILC. The spread "
+        "between sets is tiny for both, because the simulated pendulum is repeatable too."
+    )
+    out.figures["learning"] = _plot_learning(error_m, n_it)
+    out.figures["sets_continue"] = _plot_sets(
+        cont, n_it, "learning goes on with the pendulum (Fig. 7.9b)"
+    )
+    out.figures["sets_repeat"] = _plot_sets(
+        rep, n_it, f"iteration-{n_it} input replayed with the pendulum (Fig. 7.8)"
+    )
+    return out
+
+
+def _plot_learning(error_m: dict[str, list[float]], n_it: int) -> plt.Figure:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for fw, e in error_m.items():
+        ax.plot(np.arange(1, len(e) + 1), e, "o-", color=color(fw), label=label(fw))
+    ax.axvline(n_it + 0.5, color="k", ls=":", lw=1)
+    ax.text(n_it + 0.6, ax.get_ylim()[1] * 0.9, "pendulum hung", fontsize=8)
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("error, eq. 7.8 [m]")
+    ax.set_title("Learning, then the mass disturbance (Fig. 7.9a)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def _plot_sets(errors: dict[str, np.ndarray], n_it: int, title: str) -> plt.Figure:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for fw, e in errors.items():
+        it = np.arange(n_it + 1, n_it + 1 + e.shape[1])
+        mean, std = e.mean(0), e.std(0)
+        ax.plot(it, mean, "o-", color=color(fw), label=f"{label(fw)}: mean of {e.shape[0]} sets")
+        ax.fill_between(it, mean - std, mean + std, color=color(fw), alpha=0.2)
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("error, eq. 7.8 [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig

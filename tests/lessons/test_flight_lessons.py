@@ -1,0 +1,75 @@
+"""The flight lessons (compare, ILC, tuning contour): quick runs of each, and the thesis's
+central story checked on full runs where the simulation reproduces it."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lab.lessons.runner import run_lesson
+
+
+@pytest.mark.parametrize("name", ["step", "hover-disturbance", "delivery", "ilc", "tuning-contour"])
+def test_quick_run_writes_figures_csv_and_json(name, tmp_path):
+    res = run_lesson(name, quick=True)
+    files = res.write(tmp_path)
+    data = json.loads((tmp_path / "result.json").read_text())
+    assert data["lesson"] == name and data["quick"] is True
+    assert any(f.suffix == ".png" for f in files)
+    assert res.tables and res.tables[0].rows
+
+
+@pytest.fixture(scope="module")
+def hover():
+    return run_lesson("hover-disturbance")
+
+
+def test_hover_disturbance_every_l1_beats_the_baseline(hover):
+    err = hover.metrics["mean_error_m"]
+    assert set(err) == {"baseline", "l1_position", "l1_velocity", "l1_attitude"}
+    for k in ("l1_position", "l1_velocity", "l1_attitude"):
+        assert err[k] < 0.5 * err["baseline"], err
+    assert all(hover.metrics["completed"].values())
+
+
+def test_step_column_reported_beside_the_thesis():
+    res = run_lesson("step")
+    err = res.metrics["mean_error_m"]
+    assert set(err) == {"baseline", "l1_position", "l1_velocity", "l1_attitude"}
+    row = res.tables[0].rows[0]
+    assert row[2] == 0.549  # the thesis's baseline value printed beside the lab's
+    assert any("ranks" in n for n in res.notes)
+
+
+@pytest.fixture(scope="module")
+def ilc():
+    return run_lesson("ilc")
+
+
+def test_ilc_metrics_have_the_required_shape(ilc):
+    m = ilc.metrics
+    assert len(m["error_m"]["pd_ilc"]) == len(m["error_m"]["l1_ilc"]) == 20
+    assert set(m["set_std_m"]) == {"pd_ilc", "l1_ilc"}
+
+
+def test_ilc_learning_converges_and_l1_ilc_is_robust_to_the_pendulum(ilc):
+    e_pd, e_l1 = (np.array(ilc.metrics["error_m"][k]) for k in ("pd_ilc", "l1_ilc"))
+    assert e_pd[9] < 0.2 * e_pd[0] and e_l1[9] < 0.2 * e_l1[0]  # both learn
+    assert e_pd[10] >= 2.0 * e_pd[9]  # PD-ILC at least doubles after the disturbance
+    assert e_l1[10] - e_l1[9] < 0.5 * (e_pd[10] - e_pd[9])  # L1-ILC's increase is smaller
+    assert e_l1[10] < 0.5 * e_pd[10]
+    rep = ilc.metrics["repeat_mean_m"]
+    assert rep["l1_ilc"] < 0.5 * rep["pd_ilc"]  # the replayed input generalises with L1
+
+
+def test_tuning_cost_is_continuous_with_an_interior_minimum_along_the_pole():
+    res = run_lesson("tuning-contour")
+    cost = np.array(res.metrics["cost"])
+    assert cost.shape == (10, 11) and np.all(np.isfinite(cost))
+    assert res.metrics["continuity_max_step"] < 0.3
+    # along the predictor pole the minimum lies inside the grid, at every cutoff >= 1.5
+    for j in range(5, 11):
+        i = int(np.argmin(cost[:, j]))
+        assert 0 < i < cost.shape[0] - 1
