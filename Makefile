@@ -13,7 +13,7 @@ PORT   ?= 8080
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -e '.[test,bench]'
 	touch $(STAMP)
 
 serve: $(STAMP)
@@ -26,6 +26,7 @@ test: $(STAMP) chromium
 	$(BIN)/ruff check lab tests benchmarks
 	$(BIN)/ruff format --check lab tests benchmarks
 	$(BIN)/python -m pytest
+	$(BIN)/l1lab bench --quick --json bench-quick.json
 
 lint: $(STAMP)
 	$(BIN)/ruff check lab tests benchmarks

@@ -20,8 +20,9 @@ from rich.table import Table as RichTable
 
 from lab.model.errors import ParameterError
 
-console = Console()
-err_console = Console(stderr=True)
+# wide enough for the tables when the output is a log file (CI), not a terminal
+console = Console(width=None if sys.stdout.isatty() else 120)
+err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 120)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -102,41 +103,62 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from lab.sim.bench import run_benchmark
 
-    rows = {c: run_benchmark(repeats=args.repeats, controller=c) for c in args.controllers}
-    table = Table(
-        title="l1lab benchmark: 20 s hover-then-step, 1 kHz RK4, 200 Hz onboard, 70 Hz outer"
-    )
-    for col in ("stack", "real-time factor (median)", "min .. max", "first flight (compile/cache)"):
-        table.add_column(col, justify="right" if col != "stack" else "left")
-    for c, res in rows.items():
+    rep = run_benchmark(quick=args.quick, repeats=args.repeats)
+    targets = {
+        "realtime_factor": (">= 1000x", rep.realtime_factor >= 1000),
+        "ratio_vs_rotorpy": (
+            ">= 150x",
+            rep.ratio_vs_rotorpy is not None and rep.ratio_vs_rotorpy >= 150,
+        ),
+        "sweep_110_s": ("<= 1 s", rep.sweep_110_s is not None and rep.sweep_110_s <= 1.0),
+        "ilc_lesson_s": ("<= 5 s", rep.ilc_lesson_s is not None and rep.ilc_lesson_s <= 5.0),
+        "analysis_update_ms": ("<= 10 ms", rep.analysis_update_ms <= 10.0),
+    }
+
+    def fmt(v: float | None, unit: str) -> str:
+        if v is None:
+            return "n/a"
+        return f"{v:,.0f}x" if unit == "x" else f"{v:.3g} {unit}"
+
+    table = Table(title="l1lab bench" + (" (quick)" if rep.quick else ""))
+    for col in ("figure", "value", "target", "met"):
+        table.add_column(col)
+    rows = [
+        (
+            "realtime_factor",
+            "one flight, onboard + baseline + velocity L1",
+            rep.realtime_factor,
+            "x",
+        ),
+        (
+            "realtime_factor_baseline",
+            "one flight, onboard + baseline",
+            rep.realtime_factor_baseline,
+            "x",
+        ),
+        ("rotorpy_realtime_factor", "the same flight in rotorpy", rep.rotorpy_realtime_factor, "x"),
+        ("ratio_vs_rotorpy", "lab / rotorpy", rep.ratio_vs_rotorpy, "x"),
+        ("sweep_110_s", "Fig. 7.10 sweep, 110 flights of 20 s", rep.sweep_110_s, "s"),
+        ("ilc_lesson_s", "the whole ILC lesson", rep.ilc_lesson_s, "s"),
+        ("analysis_update_ms", "closed-loop L1 recompute + Bode", rep.analysis_update_ms, "ms"),
+        ("first_flight_s", "first flight (compile or cache load)", rep.first_flight_s, "s"),
+    ]
+    for key, what, value, unit in rows:
+        target, met = targets.get(key, ("", None))
         table.add_row(
-            f"onboard + {c}",
-            f"{res.realtime_factor:,.0f}x",
-            f"{res.spread[0]:,.0f}x .. {res.spread[1]:,.0f}x",
-            f"{res.first_run_s:.2f} s",
+            f"{key}: {what}",
+            fmt(value, unit),
+            target,
+            "" if met is None else ("yes" if met else "NO"),
         )
     console.print(table)
-    console.print(f"medians over {args.repeats} flights after one warm-up flight")
+    console.print(f"medians over {rep.repeats} repeats (flights), after one warm-up flight")
+    for n in rep.notes:
+        console.print(f"- {n}")
     if args.json:
-        main_row = rows.get("l1_velocity") or next(iter(rows.values()))
         with open(args.json, "w") as fh:
-            json.dump(
-                {
-                    "realtime_factor": main_row.realtime_factor,
-                    "per_stack": {
-                        c: {
-                            "realtime_factor": r.realtime_factor,
-                            "min": r.spread[0],
-                            "max": r.spread[1],
-                            "first_run_s": r.first_run_s,
-                        }
-                        for c, r in rows.items()
-                    },
-                    "repeats": args.repeats,
-                },
-                fh,
-                indent=2,
-            )
+            json.dump(rep.as_dict(), fh, indent=2)
+        console.print(f"wrote {args.json}")
     return 0
 
 
@@ -163,10 +185,8 @@ def build_parser() -> argparse.ArgumentParser:
     srv.add_argument("--port", type=int, default=8080)
     srv.set_defaults(func=_cmd_serve)
     bench = sub.add_parser("bench", help="measure simulated seconds per wall second")
-    bench.add_argument("--repeats", type=int, default=15)
-    bench.add_argument(
-        "--controllers", nargs="+", default=["baseline", "l1_velocity"], metavar="NAME"
-    )
+    bench.add_argument("--repeats", type=int, default=None, help="flights per figure")
+    bench.add_argument("--quick", action="store_true", help="a short run (CI)")
     bench.add_argument("--json", metavar="PATH")
     bench.set_defaults(func=_cmd_bench)
     return parser

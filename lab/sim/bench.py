@@ -1,14 +1,25 @@
-"""The speed benchmark: simulated seconds per wall-clock second (not a test).
+"""The speed benchmark (a command, not a test): ``l1lab bench``.
 
-The figure is the median over repeats of a 20 s hover-then-step flight with the full stack
-(1 kHz RK4 truth, 200 Hz sensor and onboard controller, 70 Hz baseline). The first flight
-includes compiling (or loading the cached compiled code) and is reported separately.
+Figures, each a median over repeats (machines are shared: the ratios are what count):
+
+- ``realtime_factor``: simulated seconds per wall second of one 20 s hover-then-step flight
+  with the full stack (1 kHz RK4 truth, 200 Hz sensor and onboard controller, 70 Hz baseline
+  + velocity-based L1);
+- ``rotorpy_realtime_factor``: the same flight in rotorpy (its own vehicle and SE3
+  controller, at its default rate), in the same run, and ``ratio_vs_rotorpy``;
+- ``sweep_110_s``: the Fig. 7.10 sweep (110 flights of 20 s) on all local cores;
+- ``ilc_lesson_s``: the whole ILC lesson;
+- ``analysis_update_ms``: one recompute of the closed-loop L1 quantities with Bode data on
+  200 frequencies and the L1 norm (what the app does on a tuning change);
+- ``first_flight_s``: the first flight in this process (loading or compiling the loop).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -17,44 +28,145 @@ from lab.sim.reference import Steps
 from lab.sim.scenario import Scenario
 
 
-def benchmark_scenario(controller: str = "baseline") -> Scenario:
-    """Hover at 1 m, step 1 m in x, y and z at t = 5 s; 20 s."""
+def benchmark_scenario(controller: str = "l1_velocity", duration: float = 20.0) -> Scenario:
+    """Hover at 1 m, step 1 m in x, y and z at t = 5 s."""
     return Scenario(
         name="bench-hover-step",
         controller=controller,
         reference=Steps((0.0, 0.0, 1.0), (5.0,), ((1.0, 1.0, 2.0),)),
-        duration=20.0,
+        duration=duration,
         seed=0,
     )
 
 
-@dataclass(frozen=True)
-class BenchResult:
-    """Benchmark figures.
-
-    Attributes:
-        realtime_factor: median simulated seconds per wall second.
-        spread: (min, max) of the per-repeat factors.
-        first_run_s: wall time of the first flight (compile or cache load included) [s].
-        repeats: number of timed flights.
-    """
-
-    realtime_factor: float
-    spread: tuple[float, float]
-    first_run_s: float
-    repeats: int
-
-
-def run_benchmark(repeats: int = 15, controller: str = "baseline") -> BenchResult:
-    """Time the benchmark flight ``repeats`` times after one warm-up flight."""
-    sc = benchmark_scenario(controller)
-    t0 = time.perf_counter()
-    simulate(sc)
-    first = time.perf_counter() - t0
-    factors = []
+def _median_time(fn: Callable[[], Any], repeats: int) -> float:
+    times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        res = simulate(sc)
-        factors.append(res.t_final / (time.perf_counter() - t0))
-    f = np.array(factors)
-    return BenchResult(float(np.median(f)), (float(f.min()), float(f.max())), first, repeats)
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+@dataclass
+class BenchReport:
+    """All figures of one benchmark run (None where a figure could not be measured)."""
+
+    realtime_factor: float
+    realtime_factor_baseline: float
+    rotorpy_realtime_factor: float | None
+    ratio_vs_rotorpy: float | None
+    sweep_110_s: float | None
+    ilc_lesson_s: float | None
+    analysis_update_ms: float
+    first_flight_s: float
+    repeats: int
+    quick: bool
+    notes: list[str] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def realtime_factor(controller: str = "l1_velocity", repeats: int = 15) -> float:
+    """Median simulated seconds per wall second of the benchmark flight."""
+    sc = benchmark_scenario(controller)
+    return sc.duration / _median_time(lambda: simulate(sc), repeats)
+
+
+def rotorpy_realtime_factor(duration: float = 20.0, repeats: int = 3) -> float:
+    """The same hover-then-step in rotorpy (Crazyflie parameters, SE3 control, 100 Hz)."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.environments import Environment
+    from rotorpy.vehicles.crazyflie_params import quad_params
+    from rotorpy.vehicles.multirotor import Multirotor
+
+    class HoverStep:
+        def update(self, t: float) -> dict[str, Any]:
+            x = np.array([0.0, 0.0, 1.0]) if t < 5.0 else np.array([1.0, 1.0, 2.0])
+            z = np.zeros(3)
+            return {"x": x, "x_dot": z, "x_ddot": z, "x_dddot": z, "x_ddddot": z,
+                    "yaw": 0.0, "yaw_dot": 0.0, "yaw_ddot": 0.0}  # fmt: skip
+
+    x0 = {
+        "x": np.array([0.0, 0.0, 1.0]),
+        "v": np.zeros(3),
+        "q": np.array([0.0, 0.0, 0.0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.ones(4) * 1788.53,
+    }
+
+    def one() -> None:
+        env = Environment(
+            vehicle=Multirotor(quad_params, initial_state=dict(x0)),
+            controller=SE3Control(quad_params),
+            trajectory=HoverStep(),
+        )
+        env.run(t_final=duration, use_mocap=False, terminate=False, plot=False,
+                animate_bool=False, verbose=False)  # fmt: skip
+
+    return duration / _median_time(one, repeats)
+
+
+def analysis_update_ms(repeats: int = 200) -> float:
+    """One closed-loop L1 recompute (Bode on 200 frequencies, L1 norm) [ms], median."""
+    from lab.analysis.l1_closed_loop import VelocityL1Params, analyze_velocity_l1
+    from lab.analysis.plant_id import default_plant_model
+
+    A = default_plant_model(0)
+    analyze_velocity_l1(VelocityL1Params(A=A))
+    return 1e3 * _median_time(lambda: analyze_velocity_l1(VelocityL1Params(A=A)), repeats)
+
+
+def sweep_110_s(repeats: int = 3, workers: int | None = None) -> float:
+    """Wall time of the Fig. 7.10 sweep: 110 velocity-L1 flights of 20 s on all cores."""
+    from lab.lessons.experiments import tuning_contour as tc
+    from lab.sim.batch import run_many
+
+    base = benchmark_scenario("l1_velocity")
+    omegas = np.round(np.arange(1.0, 2.0001, 0.1), 6)
+    poles = np.round(np.arange(1.5, 4.2001, 0.3), 6)
+    scenarios = tc.sweep_scenarios(base, omegas, poles)
+    assert len(scenarios) == 110
+    return _median_time(lambda: run_many(scenarios, reduce=tc._cost, workers=workers), repeats)
+
+
+def ilc_lesson_s(repeats: int = 1, quick: bool = False) -> float:
+    """Wall time of the whole ILC lesson (``quick`` for the shortened one)."""
+    from lab.lessons.runner import run_lesson
+
+    return _median_time(lambda: run_lesson("ilc", quick=quick), repeats)
+
+
+def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchReport:
+    """Measure every figure (``quick``: fewer repeats and the shortened ILC lesson)."""
+    reps = repeats or (3 if quick else 15)
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    simulate(benchmark_scenario("l1_velocity"))
+    first = time.perf_counter() - t0
+    rt = realtime_factor("l1_velocity", reps)
+    rt_base = realtime_factor("baseline", reps)
+    try:
+        rp = rotorpy_realtime_factor(duration=5.0 if quick else 20.0, repeats=1 if quick else 3)
+    except ImportError:
+        rp = None
+        notes.append("rotorpy is not installed (pip install -e '.[bench]'): no peer figure")
+    sweep = sweep_110_s(repeats=1 if quick else 3)
+    ilc = ilc_lesson_s(quick=quick)
+    if quick:
+        notes.append("quick run: ilc_lesson_s is the shortened (--quick) lesson")
+    return BenchReport(
+        realtime_factor=rt,
+        realtime_factor_baseline=rt_base,
+        rotorpy_realtime_factor=rp,
+        ratio_vs_rotorpy=None if rp is None else rt / rp,
+        sweep_110_s=sweep,
+        ilc_lesson_s=ilc,
+        analysis_update_ms=analysis_update_ms(50 if quick else 200),
+        first_flight_s=first,
+        repeats=reps,
+        quick=quick,
+        notes=notes,
+    )
