@@ -58,6 +58,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _run_lesson(args: argparse.Namespace) -> int:
     from lab.lessons.runner import print_result, run_lesson
 
+    if args.scheduler:
+        import os
+
+        os.environ["L1LAB_SCHEDULER"] = args.scheduler
     result = run_lesson(args.target, quick=args.quick)
     console.print(f"[bold]{result.title}[/]" + (" (quick run)" if result.quick else ""))
     print_result(result, console)
@@ -174,6 +178,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--out", metavar="DIR", help="lesson output folder (default out/NAME)")
     run.add_argument("--quick", action="store_true", help="a shortened lesson run (for tests)")
+    run.add_argument(
+        "--scheduler", metavar="ADDRESS", help="fly a lesson's sweeps on a Dask cluster"
+    )
     run.add_argument("--json", metavar="PATH", help="write the result summary as JSON")
     run.add_argument("--csv", metavar="PATH", help="write the time series as CSV")
     run.add_argument("--series", action="store_true", help="include the time series in --json")

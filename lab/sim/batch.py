@@ -36,6 +36,7 @@ def run_many(
     reduce: Callable[[Result], Any] | None = None,
     workers: int | None = None,
     progress: str | None = None,
+    scheduler: str | Any | None = None,
 ) -> list[Any]:
     """Fly every scenario; return the results (or ``reduce(result)``) in input order.
 
@@ -45,9 +46,18 @@ def run_many(
             what is needed travels back, e.g. one cost number per flight).
         workers: processes to use (default: all cores; 1 runs in this process).
         progress: a label to show a progress bar on stderr (None: no bar).
+        scheduler: run on a Dask cluster instead: a scheduler address
+            (``"tcp://host:8786"``) or a ``distributed`` cluster object. Needs the optional
+            ``cluster`` extra (``pip install -e '.[cluster]'``). Results are identical to the
+            local ones: every flight is deterministic given its scenario and seed.
+            Without it, the environment variable ``L1LAB_SCHEDULER`` is used if set
+            (``l1lab run LESSON --scheduler ADDRESS`` sets it).
     """
-    workers = default_workers() if workers is None else max(1, workers)
     jobs = [(sc, reduce) for sc in scenarios]
+    scheduler = scheduler if scheduler is not None else os.environ.get("L1LAB_SCHEDULER") or None
+    if scheduler is not None:
+        return _run_on_dask(jobs, scheduler, progress)
+    workers = default_workers() if workers is None else max(1, workers)
     bar = tqdm(total=len(jobs), desc=progress, disable=progress is None, leave=False)
     try:
         if workers == 1 or len(jobs) <= 1:
@@ -67,6 +77,26 @@ def run_many(
             return out
     finally:
         bar.close()
+
+
+def _run_on_dask(
+    jobs: list[tuple[Scenario, Any]], scheduler: str | Any, progress: str | None
+) -> list[Any]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        from lab.model.errors import ParameterError
+
+        raise ParameterError(
+            "scheduler", str(scheduler), "needs Dask: pip install -e '.[cluster]'"
+        ) from None
+    with Client(scheduler) as client:
+        futures = client.map(_fly, jobs, pure=False)
+        bar = tqdm(total=len(futures), desc=progress, disable=progress is None, leave=False)
+        for _ in as_completed(futures):
+            bar.update()
+        bar.close()
+        return client.gather(futures)
 
 
 def _call(job: tuple[Callable[..., Any], tuple[Any, ...]]) -> Any:

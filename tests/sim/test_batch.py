@@ -1,0 +1,48 @@
+"""Batch runs: local cores and a Dask cluster give the same, bit-identical flights."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from lab.sim.batch import run_many
+from lab.sim.flight import simulate
+from lab.sim.reference import Steps
+from lab.sim.result import Result
+from lab.sim.scenario import Scenario
+
+
+def final_state(res: Result) -> np.ndarray:
+    return res.final_state
+
+
+def small_sweep() -> list[Scenario]:
+    base = Scenario(
+        controller="l1_velocity",
+        reference=Steps((0, 0, 1), (0.5,), ((1.0, 0.5, 1.2),)),
+        duration=2.0,
+    )
+    return [dataclasses.replace(base, seed=s) for s in range(4)]
+
+
+def test_parallel_equals_serial_bit_for_bit():
+    scs = small_sweep()
+    serial = [simulate(sc).final_state for sc in scs]
+    parallel = run_many(scs, reduce=final_state, workers=2)
+    for a, b in zip(serial, parallel, strict=True):
+        assert np.array_equal(a, b)
+    assert not np.array_equal(serial[0], serial[1])  # the seeds matter
+
+
+def test_a_local_dask_cluster_matches_the_local_run_exactly():
+    from distributed import LocalCluster
+
+    scs = small_sweep()
+    local = run_many(scs, reduce=final_state, workers=1)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        remote = run_many(scs, reduce=final_state, scheduler=cluster)
+    for a, b in zip(local, remote, strict=True):
+        assert np.array_equal(a, b)
