@@ -1,0 +1,223 @@
+"""Every kind of impossible input is refused with a message naming the value and the reason.
+
+The cases here are the table in ``docs/bad-input.md``; a test keeps the two in sync.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lab.control.architectures import L1Config
+from lab.control.l1 import L1AxisParams, pack_l1_axis
+from lab.lessons.lesson_file import load_lesson, parse_lesson
+from lab.model.airframe import Rotor, load_airframe
+from lab.model.equilibrium import require_hover
+from lab.model.errors import ParameterError
+from lab.model.mass_properties import MassProperties, RigidPayload
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.events import Push
+from lab.sim.reference import Steps, Waypoints
+from lab.sim.scenario import Rates, Scenario
+from lab.sim.scenario_file import load_scenario, scenario_from_text
+from lab.sim.sensors import SensorParams
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "bad-input.md"
+J0 = np.diag([2.24e-3, 2.99e-3, 4.8e-3])
+
+
+def _binary_file() -> Path:
+    import tempfile
+
+    path = Path(tempfile.mkdtemp()) / "garbled.toml"
+    path.write_bytes(b"\xff\xfe\x00 not text")
+    return path
+
+
+def mp(**kw):
+    args = {"m": 0.43, "r_off": (0, 0, 0), "J": J0} | kw
+    return MassProperties(**args)
+
+
+CASES = {
+    "mass-zero": (lambda: mp(m=0.0), "m", "greater than zero"),
+    "mass-negative": (lambda: mp(m=-0.1), "m", "greater than zero"),
+    "mass-nan": (lambda: mp(m=float("nan")), "m", "finite"),
+    "mass-inf": (lambda: mp(m=float("inf")), "m", "finite"),
+    "cg-nan": (lambda: mp(r_off=(0.0, float("nan"), 0.0)), "r_off", "finite"),
+    "inertia-not-symmetric": (
+        lambda: mp(J=J0 + np.triu(np.full((3, 3), 1e-4), 1)),
+        "J",
+        "symmetric",
+    ),
+    "inertia-not-positive-definite": (
+        lambda: mp(J=np.diag([1e-3, -1e-3, 2e-3])),
+        "J",
+        "not positive definite",
+    ),
+    "inertia-triangle-inequality": (
+        lambda: mp(J=np.diag([1e-3, 1e-3, 3e-3])),
+        "J",
+        "triangle inequality",
+    ),
+    "inertia-too-small-for-cg": (
+        lambda: mp(J=np.diag([1e-5] * 3), r_off=(0.1, 0, 0)),
+        "J",
+        "about the CG",
+    ),
+    "inertia-wrong-shape": (lambda: mp(J=[[1e-3, 0], [0, 1e-3]]), "J", "3x3"),
+    "cg-unbalanceable": (
+        lambda: require_hover(
+            MassProperties.from_cg_inertia(0.43, (0.17, 0, 0), J0), load_airframe().rotor
+        ),
+        "mass properties",
+        "cannot hover",
+    ),
+    "payload-too-heavy": (
+        lambda: require_hover(
+            load_airframe().mass.with_payload(RigidPayload(1.0, (0, 0, 0))), load_airframe().rotor
+        ),
+        "mass properties",
+        "cannot hover",
+    ),
+    "payload-mass-zero": (
+        lambda: RigidPayload(0.0, (0, 0, 0)),
+        "payload.mass",
+        "greater than zero",
+    ),
+    "pendulum-length": (lambda: SuspendedPayload(0.05, -0.5, (0, 0, 0)), "pendulum.length", "> 0"),
+    "omega-c-not-positive": (lambda: L1AxisParams(omega_c=0.0), "l1.omega_c", "cutoff must be > 0"),
+    "predictor-pole-unstable": (lambda: L1AxisParams(m=-2.1), "l1.m", "stable"),
+    "gamma-not-positive": (lambda: L1AxisParams(Gamma=-5.0), "l1.Gamma", "adaptation rate"),
+    "gamma-too-large-for-rate": (
+        lambda: pack_l1_axis(L1AxisParams(Gamma=1e6), 1 / 70),
+        "l1.Gamma",
+        "too large",
+    ),
+    "sigma-max-not-positive": (
+        lambda: L1AxisParams(sigma_max=0.0),
+        "l1.sigma_max",
+        "projection bound",
+    ),
+    "filter-order-unsupported": (
+        lambda: L1AxisParams(filter_order=2),
+        "l1.filter_order",
+        "1 and 3",
+    ),
+    "l1-architecture-unknown": (lambda: L1Config("torque"), "l1.architecture", "choose one of"),
+    "time-step-too-large": (
+        lambda: Rates(dynamics=50.0),
+        "rates.dynamics",
+        "too large for the integrator",
+    ),
+    "rate-not-dividing": (
+        lambda: (
+            Scenario(rates=Rates(onboard=300.0))
+            and __import__("lab.sim.flight", fromlist=["Flight"]).Flight(
+                Scenario(rates=Rates(onboard=300.0))
+            )
+        ),
+        "rates.onboard",
+        "divide",
+    ),
+    "event-after-end": (
+        lambda: Scenario(duration=5.0, events=(Push(9.0),)),
+        "events[0].t",
+        "after the end",
+    ),
+    "event-negative-time": (
+        lambda: Scenario(duration=5.0, events=(Push(-1.0),)),
+        "events[0].t",
+        ">= 0",
+    ),
+    "push-duration": (lambda: Push(1.0, duration=0.0), "push.duration", "> 0"),
+    "reference-times-not-increasing": (
+        lambda: Waypoints((0.0, 2.0, 1.0), ((0, 0, 1),) * 3),
+        "reference.times",
+        "increase",
+    ),
+    "reference-position-nan": (
+        lambda: Steps((0, 0, float("nan"))).sample(np.zeros(1)),
+        "reference.start",
+        "finite",
+    ),
+    "sensor-noise-negative": (
+        lambda: SensorParams(noise_position=-1.0),
+        "sensor.noise_position",
+        ">= 0",
+    ),
+    "duration-not-positive": (lambda: Scenario(duration=0.0), "duration", "> 0"),
+    "seed-negative": (lambda: Scenario(seed=-3), "seed", "whole number"),
+    "controller-unknown": (lambda: Scenario(controller="pid"), "controller", "unknown controller"),
+    "rotor-limits-inverted": (
+        lambda: Rotor(0.19, 1e-7, 0.016, 5000.0, 4000.0),
+        "rotor.omega_min",
+        "below",
+    ),
+    "airframe-unknown": (lambda: load_airframe("blimp"), "airframe", "no such airframe"),
+    "scenario-unknown": (lambda: load_scenario("no-such-flight"), "scenario", "no such scenario"),
+    "lesson-unknown": (lambda: load_lesson("no-such-lesson"), "lesson", "no such lesson"),
+    "file-missing-key": (
+        lambda: scenario_from_text("controller = 'baseline'\n", "f.toml"),
+        "duration",
+        "missing key",
+    ),
+    "file-wrong-type": (
+        lambda: scenario_from_text("duration = 'ten'\n", "f.toml"),
+        "duration",
+        "must be a number",
+    ),
+    "file-unknown-key-with-line": (
+        lambda: scenario_from_text("duration = 5\n\nspeeed = 2\n", "f.toml"),
+        "speeed",
+        "line 3",
+    ),
+    "file-not-toml": (
+        lambda: scenario_from_text("duration = = 5\n", "f.toml"),
+        "file",
+        "not valid TOML",
+    ),
+    "file-unreadable": (lambda: load_scenario(_binary_file()), "file", "cannot be read"),
+    "file-missing": (
+        lambda: load_scenario(Path("/nonexistent/flight.toml")),
+        "file",
+        "no such file",
+    ),
+    "lesson-front-matter-missing": (
+        lambda: parse_lesson("# no front matter\n", "l.md"),
+        "front matter",
+        "'+++'",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_is_refused_with_name_and_reason(case):
+    fn, name, words = CASES[case]
+    with pytest.raises(ParameterError) as info:
+        fn()
+    err = info.value
+    text = str(err)
+    assert name == err.name or name in text, (case, text)
+    assert words in text, (case, text)
+
+
+def test_docs_table_lists_every_case():
+    rows = re.findall(r"^\| `([a-z0-9-]+)` \|", DOCS.read_text(), flags=re.M)
+    assert sorted(rows) == sorted(CASES)
+    assert len(CASES) >= 25
+
+
+def test_cli_reports_bad_input_without_a_traceback(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("duration = 5\n[vehicle]\nJ_cg = [1e-3, 1e-3, 3e-3]\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "lab.cli", "run", str(bad)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert "triangle inequality" in proc.stderr and "Traceback" not in proc.stderr
