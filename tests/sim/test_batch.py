@@ -46,3 +46,26 @@ def test_a_local_dask_cluster_matches_the_local_run_exactly():
         remote = run_many(scs, reduce=final_state, scheduler=cluster)
     for a, b in zip(local, remote, strict=True):
         assert np.array_equal(a, b)
+
+
+DIGEST = """
+import hashlib, numpy as np
+from lab.sim.scenario_file import load_scenario
+from lab.sim.flight import simulate
+r = simulate(load_scenario("hover-disturbance-l1"))
+h = hashlib.sha256()
+for a in (r.x, r.meas, r.cmd, r.forces, r.signals):
+    h.update(np.ascontiguousarray(a).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_same_scenario_and_seed_are_bit_identical_across_processes():
+    import subprocess
+    import sys
+
+    runs = {
+        subprocess.run([sys.executable, "-c", DIGEST], capture_output=True, text=True, check=True).stdout
+        for _ in range(2)
+    }
+    assert len(runs) == 1 and len(runs.pop().strip()) == 64
