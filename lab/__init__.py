@@ -9,4 +9,11 @@ The package follows the thesis chapters:
 - ``lab.app``      the browser lab (the only place viser is imported)
 """
 
+from pathlib import Path as _Path
+
+from lab import _numba_cache
+
 __version__ = "0.1.0"
+
+#: the directory of the compiled loop's cache (keyed on the compiled sources)
+NUMBA_CACHE_DIR = _numba_cache.configure(_Path(__file__).parent)

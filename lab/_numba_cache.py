@@ -1,0 +1,60 @@
+"""Where numba caches the compiled loop, and why it is keyed on the source.
+
+numba's on-disk cache checks only the source file of each cached function. The flight loop
+(``lab/sim/kernel.py``) calls compiled functions in other modules (dynamics, onboard,
+baseline, L1); after an edit to one of those, a cached loop would silently keep the old code.
+So the cache directory is named after a hash of every compiled module's source: any edit
+gives a fresh directory and a clean compile, and an unchanged tree reuses its cache.
+Set ``NUMBA_CACHE_DIR`` yourself to override; ``NUMBA_DISABLE_JIT=1`` runs uncompiled.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import sys
+from pathlib import Path
+
+#: the subpackages whose modules are compiled with numba
+COMPILED = ("model", "control", "sim")
+_KEEP = 3
+
+
+def source_digest(root: Path) -> str:
+    """Hash of the compiled subpackages' sources under ``root`` (the ``lab`` folder)."""
+    h = hashlib.sha256()
+    for sub in COMPILED:
+        for p in sorted((root / sub).rglob("*.py")):
+            h.update(p.relative_to(root).as_posix().encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def configure(root: Path) -> Path | None:
+    """Point numba at a cache directory keyed on the source; returns it (None if overridden)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "l1lab"
+    cache = base / f"numba-{source_digest(root)}"
+    os.environ["NUMBA_CACHE_DIR"] = str(cache)
+    if "numba" in sys.modules:  # numba read its config already: tell it directly
+        from numba.core import config
+
+        config.CACHE_DIR = str(cache)
+    _prune(base, keep=cache)
+    return cache
+
+
+def _prune(base: Path, keep: Path) -> None:
+    """Remove all but the most recent few cache directories."""
+    try:
+        dirs = sorted(
+            (d for d in base.glob("numba-*") if d.is_dir() and d != keep),
+            key=lambda d: d.stat().st_mtime,
+            reverse=True,
+        )
+        for d in dirs[_KEEP - 1 :]:
+            shutil.rmtree(d, ignore_errors=True)
+    except OSError:
+        pass
