@@ -65,7 +65,9 @@ def test_same_scenario_and_seed_are_bit_identical_across_processes():
     import sys
 
     runs = {
-        subprocess.run([sys.executable, "-c", DIGEST], capture_output=True, text=True, check=True).stdout
+        subprocess.run(
+            [sys.executable, "-c", DIGEST], capture_output=True, text=True, check=True
+        ).stdout
         for _ in range(2)
     }
     assert len(runs) == 1 and len(runs.pop().strip()) == 64
