@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table as RichTable
 
 from lab.lessons.experiments import experiment
@@ -22,11 +23,11 @@ def print_result(result: LessonResult, console: Console | None = None) -> None:
     """Print a lesson's tables and notes."""
     console = console or Console()
     for t in result.tables:
-        rt = RichTable(title=t.title)
+        rt = RichTable(title=escape(t.title))
         for c in t.columns:
-            rt.add_column(c)
+            rt.add_column(escape(c))
         for row in t.rows:
-            rt.add_row(*[f"{v:.4g}" if isinstance(v, float) else str(v) for v in row])
+            rt.add_row(*[escape(f"{v:.4g}" if isinstance(v, float) else str(v)) for v in row])
         console.print(rt)
     for note in result.notes:
-        console.print(f"- {note}", highlight=False)
+        console.print(f"- {escape(note)}", highlight=False)

@@ -36,3 +36,12 @@ def color(key: str) -> str:
 
 def label(key: str) -> str:
     return LABELS.get(key, key)
+
+
+def subplots(nrows: int = 1, ncols: int = 1, **kw):  # type: ignore[no-untyped-def]
+    """A figure and its axes without pyplot (nothing is kept alive between lessons)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=kw.pop("figsize", (8, 5)))
+    axes = fig.subplots(nrows, ncols, **kw)
+    return fig, axes

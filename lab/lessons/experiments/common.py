@@ -5,11 +5,11 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from lab.lessons.lesson_file import Lesson
-from lab.lessons.style import color, label
+from lab.lessons.style import color, label, subplots
 from lab.model.errors import ParameterError
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -38,9 +38,9 @@ def window(lesson: Lesson, sc: Scenario) -> tuple[float, float]:
     return float(t0), float(min(t1, sc.duration))
 
 
-def plot_positions(results: dict[str, Result], title: str) -> plt.Figure:
+def plot_positions(results: dict[str, Result], title: str) -> Figure:
     """x, y, z against time for each controller, with the reference (thesis Figs. 7.3-7.5)."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig, axes = subplots(3, 1, figsize=(8, 7), sharex=True)
     first = next(iter(results.values()))
     for i, ax in enumerate(axes):
         ax.plot(first.t, first.ref[:, i], "--", color=color("reference"), label=label("reference"))
@@ -55,9 +55,9 @@ def plot_positions(results: dict[str, Result], title: str) -> plt.Figure:
     return fig
 
 
-def plot_signals(results: dict[str, Result], prefix: str, title: str) -> plt.Figure:
+def plot_signals(results: dict[str, Result], prefix: str, title: str) -> Figure:
     """A named L1 signal (``sigma_hat`` or ``u``) per axis for each L1 controller."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+    fig, axes = subplots(3, 1, figsize=(8, 6), sharex=True)
     for key, res in results.items():
         names = [n for n in res.signal_names if n.startswith(prefix + "_")]
         for i, n in enumerate(names[:3]):

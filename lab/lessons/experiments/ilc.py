@@ -26,14 +26,14 @@ import copy
 from dataclasses import dataclass
 
 import control as ct
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from lab.control.architectures import default_axes
 from lab.control.ilc import ILCParams, LiftedILC, l1_reference_model, mean_error, pd_model
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
-from lab.lessons.style import color, label
+from lab.lessons.style import color, label, subplots
 from lab.model.airframe import load_airframe
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.batch import run_jobs
@@ -272,8 +272,8 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     return out
 
 
-def _plot_learning(error_m: dict[str, list[float]], n_it: int) -> plt.Figure:
-    fig, ax = plt.subplots(figsize=(8, 4))
+def _plot_learning(error_m: dict[str, list[float]], n_it: int) -> Figure:
+    fig, ax = subplots(figsize=(8, 4))
     for fw, e in error_m.items():
         ax.plot(np.arange(1, len(e) + 1), e, "o-", color=color(fw), label=label(fw))
     ax.axvline(n_it + 0.5, color="k", ls=":", lw=1)
@@ -287,8 +287,8 @@ def _plot_learning(error_m: dict[str, list[float]], n_it: int) -> plt.Figure:
     return fig
 
 
-def _plot_sets(errors: dict[str, np.ndarray], n_it: int, title: str) -> plt.Figure:
-    fig, ax = plt.subplots(figsize=(8, 4))
+def _plot_sets(errors: dict[str, np.ndarray], n_it: int, title: str) -> Figure:
+    fig, ax = subplots(figsize=(8, 4))
     for fw, e in errors.items():
         it = np.arange(n_it + 1, n_it + 1 + e.shape[1])
         mean, std = e.mean(0), e.std(0)

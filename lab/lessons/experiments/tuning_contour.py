@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import dataclasses
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from lab.control.architectures import L1Config, default_axes
 from lab.lessons.experiments.common import lesson_scenario, window
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
+from lab.lessons.style import subplots
 from lab.sim.batch import run_many
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -101,8 +102,8 @@ def _max_relative_step(c: np.ndarray) -> float:
     return float(max(np.nanmax(s) for s in steps)) if steps else 0.0
 
 
-def _plot(omegas, poles, costs, best, thesis) -> plt.Figure:
-    fig, ax = plt.subplots(figsize=(7, 5))
+def _plot(omegas, poles, costs, best, thesis) -> Figure:
+    fig, ax = subplots(figsize=(7, 5))
     if costs.shape[0] > 1 and costs.shape[1] > 1:
         cs = ax.contourf(omegas, -poles, costs, levels=20, cmap="viridis")
         fig.colorbar(cs, ax=ax, label="cost J, eq. 7.9")

@@ -1,0 +1,314 @@
+"""Experiment ``load-limits``: Fig. 4.2 and where common payloads fall on it (thesis 4.3.2).
+
+The map of the largest mass that can hover over the horizontal CG offset is found by
+:func:`lab.analysis.load_limits.max_mass_map` (bisection on the hover trim of eq. 4.48 alone)
+for the thesis's Hummingbird, and checked against the closed form. The same map for the
+lab's AR.Drone 2.0 carries the payloads of the thesis's experiments (the 63 g clamp, the
+50 g pendulum, a package), each marked where it moves the CG, with the largest payload of
+the same kind the rotors could still hold there.
+
+Front matter::
+
+    experiment = "load-limits"
+    airframe = "hummingbird"      # the vehicle of Fig. 4.2
+    vehicle = "ardrone2"          # the vehicle the payloads are put on
+    n_points = 161                # grid points per axis (odd: the centre is on the grid)
+    quick_n_points = 41
+    [[payloads]]
+    name = "..."
+    mass = 0.063                  # kg
+    position = "aft_right"        # a leg of the vehicle, or [x, y, z] in m (body frame)
+    size = [0.1, 0.08, 0.06]      # optional box size [m]
+    hang_length = 0.55            # optional: a pendulum on a string of this length [m]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import MultipleLocator
+
+from lab.analysis.load_limits import (
+    LoadLimitMap,
+    default_offsets,
+    figure_load_limits,
+    hover_feasibility,
+    mass_limits_closed_form,
+    max_cg_offset,
+    max_mass_closed_form,
+    max_mass_map,
+)
+from lab.lessons.lesson_file import Lesson
+from lab.lessons.result import LessonResult, Table
+from lab.lessons.style import COLORS
+from lab.model.airframe import Airframe, load_airframe
+from lab.model.dynamics import G_EARTH
+from lab.model.mass_properties import MassProperties, RigidPayload
+from lab.model.pendulum import SuspendedPayload
+
+#: payload markers: the unloaded vehicle black, payloads in thesis colours unused by the lines
+MARKERS = ["#111111", COLORS["reference"], COLORS["l1_attitude"], COLORS["baseline"], "#f2f2f2"]
+VEHICLE_COLORS = {"map": COLORS["l1_position"], "vehicle": COLORS["l1_velocity"]}
+
+
+def payload_of(spec: dict, af: Airframe, mass: float | None = None) -> RigidPayload:
+    """The rigid payload that loads the rotors like ``spec`` in hover (a bob hangs at rest)."""
+    pos = spec["position"]
+    where = af.leg(pos) if isinstance(pos, str) else np.asarray(pos, dtype=float)
+    m = float(spec["mass"]) if mass is None else mass
+    name = str(spec.get("name", "payload"))
+    if "hang_length" in spec:
+        bob = SuspendedPayload(m, float(spec["hang_length"]), where, name=name)
+        return bob.hanging_equivalent()
+    return RigidPayload(m, where, np.asarray(spec.get("size", (0.0, 0.0, 0.0))), name)
+
+
+def heaviest_payload(spec: dict, af: Airframe, gravity: float, tol: float = 1e-6) -> float:
+    """The largest payload mass [kg] of this kind at this point that still lets it hover.
+
+    Bisection on the feasibility of the eq. 4.48 trim: a heavier payload both adds weight
+    and pulls the CG towards itself.
+    """
+    rotor = af.rotor
+
+    def ok(p: float) -> bool:
+        vehicle = af.mass.with_payload(payload_of(spec, af, p))
+        return hover_feasibility(vehicle, rotor, gravity).feasible
+
+    lo, hi = 0.0, 4.0 * rotor.F_max / gravity
+    if not ok(1e-9):
+        return 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def squareness(load_map: LoadLimitMap) -> float:
+    """Largest |m_max(r_x, r_y) - m_max(rho, 0)| [kg] with rho = max(|r_x|, |r_y|).
+
+    Zero for square contours. Compares the bisection map with its own r_y = 0 row.
+    """
+    rx, ry = load_map.rx, load_map.ry
+    row = load_map.max_mass[int(np.argmin(np.abs(ry))), :]
+    pos = rx >= 0
+    RX, RY = load_map.grid
+    rho = np.maximum(np.abs(RX), np.abs(RY))
+    along = np.interp(rho, rx[pos], row[pos])
+    diff = np.abs(load_map.max_mass - along)
+    return float(np.nanmax(diff)) if np.any(np.isfinite(diff)) else float("nan")
+
+
+def figure_cut(maps: dict[str, tuple[Airframe, LoadLimitMap]], marks: list[dict]) -> Figure:
+    """m_max and m_min against rho = max(|r_x|, |r_y|) for each airframe, payloads marked."""
+    fig = Figure(figsize=(8, 4.8))
+    ax = fig.subplots()
+    for k, (af, _) in enumerate(maps.values()):
+        c = list(VEHICLE_COLORS.values())[k]
+        rho = np.linspace(0.0, 0.5 * af.rotor.arm_length, 400)
+        m_min, m_max = mass_limits_closed_form(af.rotor, rho, 0.0, G_EARTH)
+        ax.plot(100 * rho, m_max, color=c, lw=1.6, label=f"{af.name}: largest mass")
+        ax.plot(100 * rho, m_min, "--", color=c, lw=1.1, label=f"{af.name}: smallest mass")
+        ax.axvline(100 * max_cg_offset(af.rotor), color=c, ls=":", lw=0.9)
+    for i, mk in enumerate(marks):
+        ax.plot(
+            100 * mk["rho_m"],
+            mk["m_kg"],
+            "o",
+            color=MARKERS[i % len(MARKERS)],
+            ms=7,
+            mec="k",
+            label=f"{mk['name']} ({mk['m_kg']:.3f} kg)",
+        )
+    ax.set_xlabel("CG offset rho = max(|r_x|, |r_y|) [cm]  (dotted: rho*, no mass hovers beyond)")
+    ax.set_ylabel("mass that can hover [kg]")
+    ax.set_title("Hover mass band against CG offset; points: the AR.Drone with each payload")
+    ax.grid(alpha=0.3)
+    ax.set_ylim(bottom=0.0)
+    ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def mark_payloads(fig, marks: list[dict]) -> None:
+    """Add the payload vehicles to a load-limit figure (its first axes)."""
+    ax = fig.axes[0]
+    for i, mk in enumerate(marks):
+        c = MARKERS[i % len(MARKERS)]
+        ax.plot(
+            [mk["r_off_m"][0]],
+            [mk["r_off_m"][1]],
+            "o",
+            color=c,
+            mec="k",
+            ms=7,
+            ls="none",
+            label=f"{mk['name']}: {mk['m_kg']:.3f} kg (limit {mk['m_max_kg']:.3f} kg)",
+        )
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7.5, ncol=1)
+    ax.xaxis.set_major_locator(MultipleLocator(0.04))
+    ax.yaxis.set_major_locator(MultipleLocator(0.04))
+
+
+def run(lesson: Lesson, quick: bool = False) -> LessonResult:
+    s = lesson.settings
+    g = G_EARTH
+    n = int(s.get("quick_n_points", 41) if quick else s.get("n_points", 161))
+    n += 1 - n % 2  # odd, so that the centre is on the grid
+    out = LessonResult(lesson.name, lesson.title, quick=quick)
+    maps: dict[str, tuple[Airframe, LoadLimitMap]] = {}
+    stats: dict[str, dict] = {}
+    for key, af_name in (("map", s.get("airframe", "hummingbird")), ("vehicle", s.get("vehicle"))):
+        if af_name is None:
+            continue
+        af = load_airframe(af_name)
+        axis = default_offsets(af.rotor, n)
+        lm = max_mass_map(af.rotor, axis, axis, g)
+        closed = max_mass_closed_form(af.rotor, axis, axis, g)
+        both = np.isfinite(lm.max_mass) & np.isfinite(closed.max_mass)
+        centre = max_mass_map(af.rotor, [0.0], [0.0], g)
+        maps[key] = (af, lm)
+        at = {}
+        for r in (0.02, 0.05):
+            _, mm = mass_limits_closed_form(af.rotor, r, 0.0, g)
+            at[f"max_mass_at_{round(100 * r)}cm_kg"] = float(mm)
+        stats[key] = {
+            "airframe": af.name,
+            "F_min_N": af.rotor.F_min,
+            "F_max_N": af.rotor.F_max,
+            "arm_length_m": af.rotor.arm_length,
+            "max_mass_center_kg": float(centre.max_mass[0, 0]),
+            "max_mass_center_closed_form_kg": 4.0 * af.rotor.F_max / g,
+            "min_mass_center_kg": float(centre.min_mass[0, 0]),
+            "max_cg_offset_m": max_cg_offset(af.rotor),
+            "bisection_vs_closed_form_kg": float(
+                np.max(np.abs(lm.max_mass[both] - closed.max_mass[both]))
+            ),
+            "feasible_pattern_agrees": bool(np.array_equal(lm.feasible, closed.feasible)),
+            "contour_squareness_kg": squareness(lm),
+            "grid_points": n,
+            **at,
+        }
+    hb = stats["map"]
+    out.metrics["max_mass_center_kg"] = hb["max_mass_center_kg"]
+    out.metrics["hummingbird"] = hb
+    marks: list[dict] = []
+    if "vehicle" in maps:
+        af, _ = maps["vehicle"]
+        out.metrics["ardrone_max_mass_center_kg"] = stats["vehicle"]["max_mass_center_kg"]
+        out.metrics["ardrone"] = stats["vehicle"]
+        nominal = af.mass
+        marks.append(_mark("no payload", nominal, af, g, None))
+        for spec in s.get("payloads", []):
+            vehicle = nominal.with_payload(payload_of(spec, af))
+            marks.append(_mark(str(spec.get("name", "payload")), vehicle, af, g, spec))
+        out.metrics["payloads"] = {mk["name"]: mk for mk in marks}
+    # tables
+    rows = [
+        ["F_min, F_max per rotor [N]"]
+        + [f"{st['F_min_N']:.3f}, {st['F_max_N']:.3f}" for st in stats.values()],
+        ["largest mass, CG at the centre [kg]"]
+        + [round(st["max_mass_center_kg"], 4) for st in stats.values()],
+        ["largest mass, CG 2 cm off [kg]"]
+        + [round(st["max_mass_at_2cm_kg"], 4) for st in stats.values()],
+        ["largest mass, CG 5 cm off [kg]"]
+        + [round(st["max_mass_at_5cm_kg"], 4) for st in stats.values()],
+        ["no mass can hover beyond rho* [cm]"]
+        + [round(100 * st["max_cg_offset_m"], 2) for st in stats.values()],
+        ["contours square to [kg]"]
+        + [f"{st['contour_squareness_kg']:.1e}" for st in stats.values()],
+    ]
+    out.tables.append(
+        Table(
+            "Hover load limits from the eq. 4.48 trim (bisection map)",
+            ["quantity", *[f"{st['airframe']}" for st in stats.values()]],
+            rows,
+        )
+    )
+    if marks:
+        out.tables.append(
+            Table(
+                f"Payloads on the {maps['vehicle'][0].name} (hover; a pendulum at rest)",
+                [
+                    "payload",
+                    "vehicle m [kg]",
+                    "CG r_x, r_y [mm]",
+                    "limit at that CG [kg]",
+                    "margin [kg]",
+                    "rotor nearest its limit",
+                    "heaviest such payload [g]",
+                ],
+                [
+                    [
+                        mk["name"],
+                        round(mk["m_kg"], 3),
+                        f"{1000 * mk['r_off_m'][0]:+.1f}, {1000 * mk['r_off_m'][1]:+.1f}",
+                        round(mk["m_max_kg"], 3),
+                        round(mk["margin_kg"], 3),
+                        mk["limiting_rotor"] if np.ptp(mk["forces_N"]) > 1e-9 else "all",
+                        "-"
+                        if mk["heaviest_payload_kg"] is None
+                        else round(1000 * mk["heaviest_payload_kg"], 0),
+                    ]
+                    for mk in marks
+                ],
+            )
+        )
+    # figures
+    af_h, lm_h = maps["map"]
+    out.figures["load_limits_hummingbird"] = figure_load_limits(
+        lm_h, title=f"Mass limits due to actuator limits, {af_h.name} (thesis Fig. 4.2)"
+    )
+    if "vehicle" in maps:
+        af_v, lm_v = maps["vehicle"]
+        fig = figure_load_limits(lm_v, title=f"Mass limits, {af_v.name}, with payloads")
+        mark_payloads(fig, marks)
+        out.figures["load_limits_ardrone"] = fig
+    out.figures["load_limits_cut"] = figure_cut(maps, marks)
+    # notes
+    out.notes.append(
+        "Thesis Fig. 4.2 (Hummingbird: 1200-7800 rpm, l = 0.175 m, k_f = 6.11e-8 N/rpm^2) is "
+        "described as a largest mass that falls off away from the centre, with square contours "
+        "because each rotor pair balances one axis. The lab's map, found from the hover trim "
+        f"alone, agrees: {hb['max_mass_center_kg']:.4f} kg at the centre (4 F_max / g = "
+        f"{hb['max_mass_center_closed_form_kg']:.4f} kg), square to "
+        f"{hb['contour_squareness_kg']:.1e} kg, and within "
+        f"{hb['bisection_vs_closed_form_kg']:.1e} kg of the closed form."
+    )
+    out.notes.append(
+        "The thesis's text discusses only the largest mass. With the minimum speed of "
+        f"1200 rpm ({hb['F_min_N']:.3f} N) the least loaded rotor limits too: the band of "
+        f"hoverable masses closes at rho* = {100 * hb['max_cg_offset_m']:.2f} cm (hatched "
+        "corners of the map). The text does not say whether Fig. 4.2 shows that border."
+    )
+    if marks:
+        worst = min(marks[1:] or marks, key=lambda mk: mk["margin_kg"])
+        out.notes.append(
+            f"Every payload leaves the {maps['vehicle'][0].name} far inside its rotor limits "
+            f"(smallest margin {worst['margin_kg']:.3f} kg, {worst['name']}): what limits "
+            "these experiments is the controller, not the rotors (thesis 4.3.2: 'the design of "
+            "the controller dictates how close this limit will be approached'). The "
+            "AR.Drone's rotor limits are estimates (lab/model/airframes/ardrone2.toml)."
+        )
+    if quick:
+        out.notes.append(f"Quick run: {n} x {n} grid points.")
+    return out
+
+
+def _mark(
+    name: str, vehicle: MassProperties, af: Airframe, g: float, spec: dict | None
+) -> dict[str, object]:
+    feas = hover_feasibility(vehicle, af.rotor, g)
+    return {
+        "name": name,
+        "m_kg": vehicle.m,
+        "r_off_m": vehicle.r_off.tolist(),
+        "rho_m": float(np.max(np.abs(vehicle.r_off[:2]))),
+        "m_max_kg": feas.m_max,
+        "m_min_kg": feas.m_min,
+        "margin_kg": feas.mass_margin,
+        "feasible": feas.feasible,
+        "limiting_rotor": feas.limiting_rotor,
+        "forces_N": feas.forces.tolist(),
+        "heaviest_payload_kg": None if spec is None else heaviest_payload(spec, af, g),
+    }
