@@ -297,8 +297,23 @@ def rk4_step(
     ``x`` is the rigid body (12) or the rigid body with a pendulum bob (18, see
     :func:`full_derivative`). ``work`` is a (6, n) scratch array with n = len(x).
     """
-    n = x.shape[0]
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    if x.shape[0] == 12 or P[VP_PEND_M] <= 0.0:
+        # the rigid body alone (no bob hangs): 12 states, no string force, and half the work
+        derivative(x, F, P, ext_B, k1)
+        for i in range(12):
+            xt[i] = x[i] + 0.5 * dt * k1[i]
+        derivative(xt, F, P, ext_B, k2)
+        for i in range(12):
+            xt[i] = x[i] + 0.5 * dt * k2[i]
+        derivative(xt, F, P, ext_B, k3)
+        for i in range(12):
+            xt[i] = x[i] + dt * k3[i]
+        derivative(xt, F, P, ext_B, k4)
+        for i in range(12):
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        return
+    n = x.shape[0]
     ext = work[5, :6]
     full_derivative(x, F, P, ext_B, k1, ext)
     for i in range(n):
