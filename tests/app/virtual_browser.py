@@ -95,14 +95,16 @@ class VirtualBrowser:
                 self.uuid_by_label[str(label)] = m["uuid"]
             if "value" in m:
                 self.gui_values[m["uuid"]] = m["value"]
-            if "content" in props:
-                self.texts[m["uuid"]] = props["content"]
+            for key in ("_markdown", "content"):
+                if key in props:
+                    self.texts[m["uuid"]] = props[key]
         if kind == "GuiUpdateMessage":
             upd = m.get("updates", {})
             if "value" in upd:
                 self.gui_values[m["uuid"]] = upd["value"]
-            if "content" in upd:
-                self.texts[m["uuid"]] = upd["content"]
+            for key in ("_markdown", "content"):
+                if key in upd:
+                    self.texts[m["uuid"]] = upd[key]
         if kind in ("NotificationShowMessage", "NotificationUpdateMessage"):
             p = m.get("props", {})
             self.notifications.append(f"{p.get('title', '')}: {p.get('body', '')}")
