@@ -66,7 +66,9 @@ async def scenario(lab: LabProcess) -> dict[str, object]:
         sent = time.monotonic()
         await browsers[i].set_value(MASS, new)
         await wait_for(
-            lambda: status_mass(browsers[i]) == new, 10, f"browser {i} to show m = {new}"
+            lambda vb=browsers[i], want=new: status_mass(vb) == want,
+            10,
+            f"browser {i} to show m = {new}",
         )
         latencies.append(time.monotonic() - sent)
         await asyncio.sleep(0.5)
