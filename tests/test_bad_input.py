@@ -221,3 +221,12 @@ def test_cli_reports_bad_input_without_a_traceback(tmp_path):
     )
     assert proc.returncode == 2
     assert "triangle inequality" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("name", ["../README.md", "/etc/hostname.md", "05-step.md", "step.md", ""])
+def test_lessons_by_name_never_read_a_path(name):
+    from lab.lessons.lesson_file import load_lesson_by_name
+
+    with pytest.raises(ParameterError, match="no such lesson"):
+        load_lesson_by_name(name)
+    assert load_lesson_by_name("step").name == "step"

@@ -101,6 +101,21 @@ def find_lesson(name_or_path: str | Path) -> Path | None:
     return None
 
 
+def load_lesson_by_name(name: str) -> Lesson:
+    """Read a lesson of the lessons folder by its name only (never a path).
+
+    For input from the browser: whatever a client sends, only a lesson listed by
+    :func:`available_lessons` can be read.
+    """
+    if not isinstance(name, str) or name not in available_lessons():
+        raise LessonFileError(
+            "lesson", str(name)[:80], f"no such lesson; lessons: {available_lessons()}"
+        )
+    path = find_lesson(name)
+    assert path is not None and path.parent == LESSON_DIR
+    return load_lesson(path)
+
+
 def load_lesson(name_or_path: str | Path) -> Lesson:
     """Read a lesson by name (``step``) or by path (a copy a teacher edited)."""
     path = find_lesson(name_or_path)
