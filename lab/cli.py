@@ -2,7 +2,7 @@
 
 l1lab run SCENARIO_FILE_OR_NAME [--json PATH] [--csv PATH]
 l1lab list
-l1lab serve [--host 127.0.0.1] [--port 8080]
+l1lab serve [--host 127.0.0.1] [--port 8080] [--lesson NAME] [--presenter]
 l1lab bench [--repeats N]
 """
 
@@ -100,7 +100,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 def _cmd_serve(args: argparse.Namespace) -> int:
     from lab.app.server import serve
 
-    serve(host=args.host, port=args.port)
+    serve(host=args.host, port=args.port, lesson=args.lesson, presenter=args.presenter)
     return 0
 
 
@@ -190,6 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
     srv = sub.add_parser("serve", help="launch the browser lab")
     srv.add_argument("--host", default="127.0.0.1", help="address to bind (0.0.0.0 for a class)")
     srv.add_argument("--port", type=int, default=8080)
+    srv.add_argument(
+        "--lesson", metavar="NAME", help="preselect a lesson in every browser (see 'l1lab list')"
+    )
+    srv.add_argument(
+        "--presenter", action="store_true", help="every browser follows one shared flight"
+    )
     srv.set_defaults(func=_cmd_serve)
     bench = sub.add_parser("bench", help="measure simulated seconds per wall second")
     bench.add_argument("--repeats", type=int, default=None, help="flights per figure")

@@ -2,9 +2,11 @@
 
 The drawn vehicle's geometry (hull, arms, motors, rotors, colours) is read from
 ``assets/quadrotor.toml`` and turned into trimesh meshes at start-up. Colours are vertex
-colours, so the GLB export needs no face-to-vertex conversion (viser-notes P6).
+colours, so the GLB export needs no face-to-vertex conversion (viser-notes P6). The GLB
+bytes are built once per process and sent to every browser.
 
-Scene tree (names under ``root``, default ``/quad``)::
+Scene tree (names under ``root``, default ``/quad``); the ground is shared by every browser,
+the rest is drawn in each browser's own scene (each browser has its own flight)::
 
     /ground                     grid in the inertial x-y plane (z = 0)
     /reference                  red sphere at the reference position r_des,I
@@ -20,10 +22,12 @@ rotor 1 on +x_B, 2 on +y_B, 3 on -x_B, 4 on -y_B.
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -174,11 +178,65 @@ def spin_quaternion(angle: float) -> tuple[float, float, float, float]:
     return (math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle))
 
 
+@functools.lru_cache(maxsize=32)
+def _glb(kind: str, geom: QuadGeometry, color: Color | None = None) -> bytes:
+    """GLB bytes of a mesh of the drawn vehicle, built once per process (many browsers)."""
+    if kind == "body":
+        mesh = body_mesh(geom)
+    elif kind == "blades":
+        assert color is not None
+        mesh = blade_mesh(geom, color)
+    elif kind == "ghost":
+        assert color is not None
+        mesh = ghost_mesh(geom, color)
+    else:
+        raise ValueError(kind)
+    return mesh.export(file_type="glb")
+
+
+def ghost_mesh(geom: QuadGeometry, color: Sequence[int]) -> trimesh.Trimesh:
+    """A one-colour vehicle (hull, arms, rotor discs) for a compared controller's ghost."""
+    g = geom
+    parts = [trimesh.creation.box(extents=g.body_size)]
+    for d in ROTOR_DIRECTIONS:
+        tip = d * (g.arms_length + g.motors_radius)
+        parts.append(
+            trimesh.creation.cylinder(radius=g.arms_radius, segment=[d * 0.0, tip], sections=8)
+        )
+        disc = trimesh.creation.cylinder(radius=g.rotors_radius, height=0.006, sections=24)
+        disc.apply_translation(d * g.arms_length + [0.0, 0.0, g.rotor_z])
+        parts.append(disc)
+    return _colored(trimesh.util.concatenate(parts), color)
+
+
+def vehicle_node_names(root: str = "/quad") -> tuple[str, ...]:
+    """Scene-tree names of the drawn vehicle's nodes under ``root``."""
+    names = [root, f"{root}/body"]
+    for i in range(1, 5):
+        names += [f"{root}/rotor{i}", f"{root}/rotor{i}/blades", f"{root}/rotor{i}/disc"]
+    return tuple(names)
+
+
+def add_ground(scene: viser.SceneApi, geometry: QuadGeometry) -> viser.GridHandle:
+    """The ground grid in the inertial x-y plane (z = 0), shared by every browser."""
+    g = geometry
+    return scene.add_grid(
+        "/ground",
+        width=g.ground_size,
+        height=g.ground_size,
+        plane="xy",
+        cell_size=g.ground_cell,
+        section_size=g.ground_section,
+    )
+
+
 class QuadScene:
-    """The quadrotor, the ground grid and the reference sphere in a viser scene.
+    """The quadrotor and the reference sphere in one viser scene (a browser's or shared).
 
     Args:
-        server: the viser server whose shared scene receives the nodes.
+        scene: the scene API (``client.scene`` for one browser, ``server.scene`` for all).
+        atomic: context-manager factory that applies a group of updates in one client frame
+            (``client.atomic`` or ``server.atomic``).
         geometry: the drawn geometry (default: :func:`load_geometry`).
         root: scene-tree name of the body frame.
         position: initial position of the body [m] (F_I).
@@ -186,23 +244,15 @@ class QuadScene:
 
     def __init__(
         self,
-        server: viser.ViserServer,
+        scene: viser.SceneApi,
+        atomic: Callable[[], AbstractContextManager[None]],
         geometry: QuadGeometry | None = None,
         root: str = "/quad",
         position: Sequence[float] = (0.0, 0.0, 1.0),
     ) -> None:
-        self.server = server
+        self.atomic = atomic
         self.geometry = g = geometry if geometry is not None else load_geometry()
         self.root_name = root
-        scene = server.scene
-        self.ground = scene.add_grid(
-            "/ground",
-            width=g.ground_size,
-            height=g.ground_size,
-            plane="xy",
-            cell_size=g.ground_cell,
-            section_size=g.ground_section,
-        )
         self.reference = scene.add_icosphere(
             "/reference",
             radius=g.reference_radius,
@@ -212,13 +262,13 @@ class QuadScene:
             cast_shadow=False,
         )
         self.root = scene.add_frame(root, show_axes=False, position=tuple(position))
-        self.body = scene.add_mesh_trimesh(f"{root}/body", body_mesh(g))
+        self.body = scene.add_glb(f"{root}/body", _glb("body", g))
         self.rotors: list[viser.FrameHandle] = []
         for i, p in enumerate(g.rotor_positions()):
             name = f"{root}/rotor{i + 1}"
             self.rotors.append(scene.add_frame(name, show_axes=False, position=tuple(p)))
             color = g.rotors_front_color if i == 0 else g.rotors_color
-            scene.add_mesh_trimesh(f"{name}/blades", blade_mesh(g, color))
+            scene.add_glb(f"{name}/blades", _glb("blades", g, tuple(color)))
             scene.add_cylinder(
                 f"{name}/disc",
                 radius=g.rotors_radius,
@@ -235,17 +285,12 @@ class QuadScene:
     @property
     def node_names(self) -> tuple[str, ...]:
         """Scene-tree names of the vehicle's nodes."""
-        r = self.root_name
-        names = [r, f"{r}/body"]
-        for i in range(1, 5):
-            names += [f"{r}/rotor{i}", f"{r}/rotor{i}/blades", f"{r}/rotor{i}/disc"]
-        return tuple(names)
+        return vehicle_node_names(self.root_name)
 
     def set_pose(self, position: Sequence[float], wxyz: Sequence[float]) -> None:
         """Place the body: position [m] in F_I and attitude (w, x, y, z), F_B to F_I."""
-        with self.server.atomic():
-            self.root.position = tuple(float(v) for v in position)
-            self.root.wxyz = tuple(float(v) for v in wxyz)
+        self.root.position = tuple(float(v) for v in position)
+        self.root.wxyz = tuple(float(v) for v in wxyz)
 
     def spin(self, forces: Sequence[float], dt: float) -> None:
         """Turn the rotors by ``omega dt``, omega = spin_gain * sqrt(F_i) [rad/s].
@@ -254,12 +299,13 @@ class QuadScene:
             forces: rotor forces F_1..F_4 [N].
             dt: simulated time since the last call [s] (0 when paused: rotors stand still).
         """
+        if dt <= 0.0:
+            return
         f = np.clip(np.asarray(forces, dtype=float), 0.0, None)
         omega = self.geometry.rotors_spin_gain * np.sqrt(f) * ROTOR_SPIN
         self.angles = np.mod(self.angles + omega * dt, 2.0 * math.pi)
-        with self.server.atomic():
-            for handle, angle in zip(self.rotors, self.angles, strict=True):
-                handle.wxyz = spin_quaternion(float(angle))
+        for handle, angle in zip(self.rotors, self.angles, strict=True):
+            handle.wxyz = spin_quaternion(float(angle))
 
     def set_reference(self, position: Sequence[float]) -> None:
         """Move the reference sphere to r_des [m] (F_I)."""
@@ -274,7 +320,7 @@ class QuadScene:
         reference: Sequence[float] | None = None,
     ) -> None:
         """One display frame, applied atomically: pose, rotor spin and reference."""
-        with self.server.atomic():
+        with self.atomic():
             self.set_pose(position, wxyz)
             self.spin(forces, dt)
             if reference is not None:

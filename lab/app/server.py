@@ -1,11 +1,13 @@
-"""The browser lab: a viser server that flies one flight in real time and shows it.
+"""The browser lab: a viser server where every browser flies its own flight in real time.
 
-:class:`LabApp` builds the 3D scene (:mod:`lab.app.scene`) and the GUI (Play / Pause /
-Reset, a status line and a live uPlot of position vs reference), and runs a simulation
-thread. Each display tick (~50 Hz) the thread advances the :class:`~lab.sim.flight.Flight`
-by the wall-clock time elapsed while playing, then pushes the pose, the rotor spin and the
-reference to the browsers. A lock keeps the GUI callbacks (run in viser's thread pool, or
-in the caller's thread when Python sets a value; viser-notes P16) and the thread apart.
+:class:`LabApp` starts the viser server, gives each connecting browser a
+:class:`~lab.app.session.FlightSession` and a :class:`~lab.app.view.ClientView` (its own
+scene and panels), and runs one display thread for all of them. Each tick (20 Hz) the
+thread advances every shown session by the wall-clock time elapsed (times its speed) and
+redraws every browser; plots, trails and text are redrawn every ``PLOT_EVERY`` ticks
+(10 Hz). In presenter mode (``LabApp(presenter=True)``, or the "Present my flight" button)
+every browser shows, and controls, one shared flight. A browser that disconnects takes its
+session with it; a reload is a new browser with a fresh flight.
 
 Run it with :func:`serve` (``l1lab serve``), or in Python::
 
@@ -22,62 +24,54 @@ import signal
 import threading
 import time
 import traceback
-from collections import deque
+import warnings
+from concurrent.futures import ThreadPoolExecutor
 
-import numpy as np
 import viser
-import viser.uplot
 
-from lab.app.scene import QuadScene
-from lab.model.rotation import euler_to_quaternion_wxyz
+from lab.analysis.load_limits import default_offsets, max_mass_map
+from lab.analysis.plant_id import default_plant_model
+from lab.app.scene import add_ground, load_geometry, vehicle_node_names
+from lab.app.session import FlightSession, live_scenario
+from lab.app.view import CAMERA_OFFSET, ClientView
+from lab.lessons.lesson_file import load_lesson
 from lab.sim.flight import Flight
-from lab.sim.kernel import STOP_REASONS
-from lab.sim.reference import Steps
 from lab.sim.scenario import Scenario
 
 #: display updates per wall-clock second [Hz]
-DISPLAY_HZ = 50.0
-#: live plot updates per wall-clock second [Hz] (the browser coalesces faster pushes anyway)
-PLOT_HZ = 10.0
-#: time span of the live plot [s], and its number of points
-PLOT_SPAN = 10.0
-PLOT_POINTS = 500
-#: largest simulated stretch flown in one tick [s]: after a stall the flight slows down
-#: instead of jumping ahead
-MAX_CATCH_UP = 0.1
-#: how long the stop reason of a stopped flight is shown before the automatic reset [s]
-RESTART_DELAY = 2.0
+DISPLAY_HZ = 20.0
+#: plots, trails and text are redrawn every this many display ticks (10 Hz)
+PLOT_EVERY = 2
+#: points per axis of the load-limit map
+LOAD_MAP_POINTS = 61
 
 
-def hover_step_scenario() -> Scenario:
-    """Hover at (0, 0, 1) m, then a 1 m step in x at t = 3 s, baseline controller, 1 h."""
-    return Scenario(
-        name="hover-step",
-        reference=Steps(start=(0.0, 0.0, 1.0), times=(3.0,), positions=((1.0, 0.0, 1.0),)),
-        duration=3600.0,
-        description="Hover at 1 m, then a 1 m step forward in x at t = 3 s.",
-    )
+# A browser that has just gone still gets the display thread's updates until viser reports
+# the disconnect; they are dropped, which is all this warning says.
+warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection")
 
 
 class LabApp:
-    """The lab's viser server, scene, GUI and real-time simulation thread.
+    """The lab's viser server, its browsers' sessions and views, and the display thread.
 
     Args:
-        host: interface to bind (default loopback only; use "0.0.0.0" for a classroom).
+        host: interface to bind (default loopback only; "0.0.0.0" for a classroom).
         port: TCP port; 0 lets the OS choose. viser moves on to the next port if it is busy,
             so read :attr:`port` (viser-notes P5).
         verbose: print viser's log lines and the app's messages.
-        scenario: what to fly (default :func:`hover_step_scenario`).
+        presenter: every browser follows one shared flight (instead of its own).
+        lesson: a lesson to preselect in every browser (``l1lab serve --lesson NAME``).
+        shadows: let the vehicle cast shadows (off: cheaper software rendering).
+        scenario: the free flight each browser starts with (default
+            :func:`~lab.app.session.live_scenario`).
 
     Attributes:
         server: the viser server.
-        flight: the flight being flown (read it under :attr:`lock`).
-        scene: the 3D quadrotor.
-        frames: display frames pushed so far.
-        resets: flights reset so far (button or automatic after a stop).
-        last_stop_reason: why the last flight stopped, or None.
-        error: the exception that ended the simulation thread, or None.
-        lock: guards the flight and the play state.
+        sessions: each connected browser's own session, by client id.
+        views: each connected browser's view, by client id.
+        shared: the presented session, or None.
+        frames: display ticks so far.
+        error: the exception that ended the display thread, or None.
     """
 
     def __init__(
@@ -86,42 +80,51 @@ class LabApp:
         port: int = 8080,
         verbose: bool = True,
         *,
+        presenter: bool = False,
+        lesson: str | None = None,
+        shadows: bool = True,
         scenario: Scenario | None = None,
     ) -> None:
         self.verbose = verbose
-        self.scenario = scenario if scenario is not None else hover_step_scenario()
+        self.lesson = load_lesson(lesson).name if lesson is not None else None
+        self.scenario = scenario if scenario is not None else live_scenario()
+        self.geometry = load_geometry()
         self.lock = threading.RLock()
-        self.flight = Flight(self.scenario, keep_logs=False)
-        self.flight.advance(self.flight.dt)  # compile / load the loop before serving
-        self.flight.reset_state()
-        self._playing = True
+        Flight(self.scenario, keep_logs=False).advance(0.01)  # load the compiled loop now
+        self.plants: dict[int, object] = {0: default_plant_model(0), 2: default_plant_model(2)}
+        rotor = self.scenario.airframe.rotor
+        offsets = default_offsets(rotor, LOAD_MAP_POINTS)
+        self.load_map = max_mass_map(rotor, offsets, offsets)
+        self.jobs = ThreadPoolExecutor(max_workers=2, thread_name_prefix="l1lab-job")
+        self.sessions: dict[int, FlightSession] = {}
+        self.views: dict[int, ClientView] = {}
+        self.presenter_flag = presenter
+        self.shared: FlightSession | None = (
+            FlightSession(self.scenario, "shared") if presenter else None
+        )
+        self.presenter_id: int | None = None
         self.frames = 0
-        self.resets = 0
-        self.last_stop_reason: str | None = None
         self.error: Exception | None = None
-        self._debt = 0.0  # wall-clock time not yet flown [s]
-        self._stopped_since: float | None = None
         self._stop_event = threading.Event()
-        self._history: deque[np.ndarray] = deque(maxlen=int(1.5 * PLOT_SPAN * DISPLAY_HZ))
-        self._plot_grid = np.linspace(-PLOT_SPAN, 0.0, PLOT_POINTS)
-
-        self._record()
 
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
         try:
-            self.server.scene.set_up_direction("+z")
-            # from the right-hand side (-y), a little behind and above; the whole 1 m step
-            # in x stays left of the control panel
+            scene = self.server.scene
+            scene.set_up_direction("+z")
+            scene.configure_default_lights(cast_shadow=shadows)
+            add_ground(scene, self.geometry)
             cam = self.server.initial_camera
             cam.fov = math.radians(50.0)
-            cam.position = (0.02, -1.86, 1.63)
-            cam.look_at = (0.68, -0.1, 0.95)
-            self.scene = QuadScene(self.server, position=self.flight.x[:3])
-            self._build_gui()
+            start = self.scenario.reference.initial_position()
+            cam.position = tuple(float(v) for v in start + CAMERA_OFFSET)
+            cam.look_at = tuple(float(v) for v in start)
+            self.server.gui.configure_theme(show_share_button=False, brand_color=(123, 44, 191))
+            self.server.on_client_connect(self._connect)
+            self.server.on_client_disconnect(self._disconnect)
         except BaseException:
             self.server.stop()
             raise
-        self._thread = threading.Thread(target=self._run, name="l1lab-sim", daemon=True)
+        self._thread = threading.Thread(target=self._run, name="l1lab-display", daemon=True)
         self._thread.start()
 
     # ------------------------------------------------------------------ public
@@ -131,184 +134,141 @@ class LabApp:
         return self.server.get_port()
 
     @property
-    def host(self) -> str:
-        """The bound host."""
-        return self.server.get_host()
-
-    @property
     def url(self) -> str:
         """http://host:port of the lab."""
-        host = self.host
+        host = self.server.get_host()
         host = "127.0.0.1" if host in ("0.0.0.0", "") else host
         return f"http://{host}:{self.port}"
 
-    @property
-    def playing(self) -> bool:
-        """Whether simulated time advances."""
-        return self._playing
+    @staticmethod
+    def node_names() -> tuple[str, ...]:
+        """Scene-tree names every browser's scene has once it is drawn."""
+        return (*vehicle_node_names(), "/ground", "/reference", "/quad/cg", "/quad/thrust")
 
-    def play(self) -> None:
-        """Let simulated time advance (in step with the wall clock)."""
+    def view_of(self, client_id: int) -> ClientView | None:
+        """The view of a connected browser."""
         with self.lock:
-            self._playing = True
-            self._debt = 0.0
-        self._sync_buttons()
+            return self.views.get(client_id)
 
-    def pause(self) -> None:
-        """Freeze simulated time (the display keeps being refreshed)."""
-        with self.lock:
-            self._playing = False
-            self._debt = 0.0
-        self._sync_buttons()
-
-    def reset(self) -> None:
-        """Put the flight back at t = 0 (the play state is kept)."""
-        with self.lock:
-            self._reset_locked()
+    def session_of(self, client_id: int) -> FlightSession | None:
+        """The session a connected browser shows now (its own, or the presented one)."""
+        view = self.view_of(client_id)
+        return view.session if view is not None else None
 
     def stop(self) -> None:
-        """Stop the simulation thread, then the server. Safe to call twice."""
+        """Stop the display thread, the workers, then the server. Safe to call twice."""
         self._stop_event.set()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=5.0)
+        self.jobs.shutdown(wait=False, cancel_futures=True)
         self.server.stop()
 
-    # ------------------------------------------------------------------ GUI
-    def _build_gui(self) -> None:
-        gui = self.server.gui
-        gui.configure_theme(show_share_button=False)
-        desc = self.scenario.description or self.scenario.name
-        gui.add_markdown(f"**L1 lab** - {desc}")
-        with gui.add_folder("Flight"):
-            self.play_button = gui.add_button(
-                "Play", icon=viser.Icon.PLAYER_PLAY, disabled=True, hint="Let time run"
-            )
-            self.pause_button = gui.add_button(
-                "Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Freeze simulated time"
-            )
-            self.reset_button = gui.add_button(
-                "Reset", icon=viser.Icon.REFRESH, hint="Back to t = 0"
-            )
-            self.status = gui.add_markdown(self._status_text())
-        self.play_button.on_click(lambda _: self.play())
-        self.pause_button.on_click(lambda _: self.pause())
-        self.reset_button.on_click(lambda _: self.reset())
-        with gui.add_folder("Position vs reference"):
-            self.plot = gui.add_uplot(
-                self._plot_data(),
-                (
-                    viser.uplot.Series(label="t - now [s]"),
-                    viser.uplot.Series(label="x [m]", stroke="#d62728", width=2),
-                    viser.uplot.Series(label="x_des", stroke="#d62728", width=1, dash=[6, 4]),
-                    viser.uplot.Series(label="z [m]", stroke="#1f77b4", width=2),
-                    viser.uplot.Series(label="z_des", stroke="#1f77b4", width=1, dash=[6, 4]),
-                ),
-                title="position vs reference",
-                scales={
-                    "x": viser.uplot.Scale(time=False),
-                    "y": viser.uplot.Scale(range=(-0.6, 2.1)),
-                },
-                axes=(viser.uplot.Axis(), viser.uplot.Axis(size=60)),
-                aspect=1.4,
+    # ------------------------------------------------------------------ browsers
+    def _connect(self, client: viser.ClientHandle) -> None:
+        cid = client.client_id
+        try:
+            own = FlightSession(self.scenario, f"client {cid}")
+            with self.lock:
+                self.sessions[cid] = own
+                shown = self.shared if self.shared is not None else own
+            view = ClientView(
+                self, client, shown, self.geometry, self.plants, self.load_map, self.jobs,
+                lesson=self.lesson,
+            )  # fmt: skip
+        except Exception:
+            traceback.print_exc()
+            return
+        with self.lock:
+            if cid not in self.server.get_clients():  # gone while its view was built
+                self.sessions.pop(cid, None)
+                view.close()
+                return
+            self.views[cid] = view
+        self._show_modes()
+        if self.lesson is not None:
+            view.notify(
+                "Lesson ready",
+                f"'{self.lesson}' is chosen in the Lesson tab: press Run lesson.",
             )
 
-    def _sync_buttons(self) -> None:
-        playing = self._playing
-        self.play_button.disabled = playing
-        self.pause_button.disabled = not playing
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        cid = client.client_id
+        with self.lock:
+            view = self.views.pop(cid, None)
+            self.sessions.pop(cid, None)
+            presenter_left = cid == self.presenter_id
+        if view is not None:
+            view.close()
+        if presenter_left:
+            self._set_presenter(None)
+        self.jobs.submit(_release_memory)
 
-    def _status_text(self) -> str:
-        f = self.flight
-        if f.running:
-            state = "flying" if self._playing else "paused"
-            text = f"t = {f.t:6.1f} s - **{state}**"
+    def present(self, view: ClientView, on: bool) -> None:
+        """Start ("present my flight to everyone") or stop presenter mode from a browser."""
+        if on:
+            self._set_presenter(view.client.client_id)
+        elif self.presenter_flag:
+            view.notify("Presenter mode", "This lab was started with one shared flight.")
         else:
-            reason = STOP_REASONS.get(f.stop_code, "stopped")
-            text = f"t = {f.t:6.1f} s - **stopped**: {reason}. Restarting..."
-        if self.last_stop_reason is not None and f.running:
-            text += f"\n\nlast flight: {self.last_stop_reason}"
-        return text
+            self._set_presenter(None)
 
-    # ------------------------------------------------------------------ sim
-    def _reset_locked(self) -> None:
-        self.flight.reset_state()
-        self._debt = 0.0
-        self._stopped_since = None
-        self.resets += 1
-        self._history.clear()
-        self._record()
+    def _set_presenter(self, client_id: int | None) -> None:
+        with self.lock:
+            if client_id is None and not self.presenter_flag:
+                self.presenter_id, self.shared = None, None
+            elif client_id is not None and client_id in self.sessions:
+                self.presenter_id, self.shared = client_id, self.sessions[client_id]
+            for cid, view in self.views.items():
+                target = self.shared if self.shared is not None else self.sessions.get(cid)
+                if target is not None and view.session is not target:
+                    view.bind(target)
+        self._show_modes()
 
-    def _record(self) -> None:
-        """Append (t, position_I, r_des) of now to the plot history."""
-        f = self.flight
-        ref = self.scenario.reference.sample(np.array([f.t]))[0]
-        self._history.append(np.concatenate([[f.t], f.x[:3], ref[:3]]))
+    def _show_modes(self) -> None:
+        with self.lock:
+            views = dict(self.views)
+            presenter, flag, n = self.presenter_id, self.presenter_flag, len(self.views)
+        for cid, view in views.items():
+            if flag:
+                text, presenting = f"**Presenter mode**: {n} browser(s) share one flight.", True
+            elif presenter is None:
+                text, presenting = "Your own flight (other browsers fly their own).", False
+            elif cid == presenter:
+                text, presenting = f"**You present** your flight to {n - 1} browser(s).", True
+            else:
+                text = f"**Following** the flight of browser {presenter}; your controls act on it."
+                presenting = True
+            view.fly.show_mode(text, presenting)
 
-    def _plot_data(self) -> tuple[np.ndarray, ...]:
-        """The last PLOT_SPAN seconds resampled on a fixed grid relative to now (P7, P8)."""
-        h = np.array(self._history)
-        t = h[:, 0]
-        grid = t[-1] + self._plot_grid
-        # before the first sample the history is held (the buffer is "pre-filled")
-        return (
-            self._plot_grid.copy(),
-            np.interp(grid, t, h[:, 1]),
-            np.interp(grid, t, h[:, 4]),
-            np.interp(grid, t, h[:, 3]),
-            np.interp(grid, t, h[:, 6]),
-        )
-
-    def _tick(self, elapsed: float, now: float) -> float:
-        """Fly the elapsed wall-clock time if playing; return the simulated time flown [s]."""
-        f = self.flight
-        flown = 0.0
-        if f.running:
-            if self._playing:
-                self._debt = min(self._debt + elapsed, MAX_CATCH_UP)
-                n = f.advance(self._debt)
-                flown = n * f.dt
-                self._debt -= flown
-                if flown > 0.0:
-                    self._record()
-        if not f.running:
-            if self._stopped_since is None:
-                self._stopped_since = now
-                self.last_stop_reason = STOP_REASONS.get(f.stop_code, "stopped")
-                if self.verbose:
-                    print(f"(l1lab) flight stopped at t = {f.t:.2f} s: {self.last_stop_reason}")
-            elif now - self._stopped_since >= RESTART_DELAY:
-                self._reset_locked()
-        return flown
-
+    # ------------------------------------------------------------------ display thread
     def _run(self) -> None:
         try:
             self._loop()
         except Exception as exc:  # keep the server up and say why the display froze
             traceback.print_exc()
             self.error = exc
-            self.status.content = f"**simulation thread failed**: {exc!r}"
 
     def _loop(self) -> None:
         period = 1.0 / DISPLAY_HZ
-        plot_every = max(1, round(DISPLAY_HZ / PLOT_HZ))
         last = time.perf_counter()
         next_tick = last
         while not self._stop_event.is_set():
             now = time.perf_counter()
             elapsed, last = now - last, now
             with self.lock:
-                flown = self._tick(elapsed, now)
-                x = self.flight.x.copy()
-                forces = self.flight.F_act.copy()
-                ref = self.scenario.reference.sample(np.array([self.flight.t]))[0]
-                push_plot = self.frames % plot_every == 0
-                plot = self._plot_data() if push_plot else None
-                status = self._status_text() if push_plot else None
-            wxyz = euler_to_quaternion_wxyz(x[3], x[4], x[5])
-            self.scene.update(x[:3], wxyz, forces, flown, reference=ref[:3])
-            if plot is not None:
-                self.plot.data = plot
-                self.status.content = status
+                views = list(self.views.values())
+                sessions = {id(v.session): v.session for v in views}
+                if self.shared is not None:
+                    sessions[id(self.shared)] = self.shared
+            for s in sessions.values():
+                s.advance(elapsed, now)
+            plot = self.frames % PLOT_EVERY == 0
+            for view in views:
+                try:
+                    view.refresh(self.frames, plot)
+                except Exception:
+                    if not view.closed:
+                        traceback.print_exc()
             self.frames += 1
             next_tick += period
             delay = next_tick - time.perf_counter()
@@ -318,14 +278,31 @@ class LabApp:
             self._stop_event.wait(delay)
 
 
-def serve(host: str = "127.0.0.1", port: int = 8080) -> None:
+def _release_memory() -> None:
+    """Give the memory of a departed browser back to the system (glibc keeps freed memory
+    in per-thread arenas otherwise, and viser's callbacks run on many threads)."""
+    import ctypes
+    import gc
+
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
+def serve(
+    host: str = "127.0.0.1", port: int = 8080, lesson: str | None = None, presenter: bool = False
+) -> None:
     """Run the lab until Ctrl-C, then stop it cleanly.
 
     Args:
         host: interface to bind ("0.0.0.0" to let other machines connect).
         port: TCP port (the next free one is taken if it is busy).
+        lesson: a lesson to preselect in every browser.
+        presenter: every browser follows one shared flight.
     """
-    app = LabApp(host=host, port=port)
+    app = LabApp(host=host, port=port, lesson=lesson, presenter=presenter)
     print(f"l1lab is serving at http://{host}:{app.port}")
     if threading.current_thread() is threading.main_thread():
         # a service manager's SIGTERM stops the lab as cleanly as Ctrl-C

@@ -223,8 +223,9 @@ class Flight:
             raise ParameterError(
                 "l1.architecture", config.architecture, "cannot change architecture mid-flight"
             )
+        packed = config.pack(self.outer_period * self.dt)  # validates before anything changes
         self.l1K = config.gains()
-        self.l1P = config.pack(self.outer_period * self.dt)
+        self.l1P = packed
         self.scenario = dataclasses.replace(self.scenario, l1=config)
 
     # ------------------------------------------------------------------ live changes
@@ -277,6 +278,11 @@ class Flight:
             raise ParameterError("pendulum", payload.name, "a suspended payload already hangs here")
         self._replace_phase(ph.mass, payload, (*ph.payloads, payload.name), check_hover)
 
+    @property
+    def attached(self) -> dict[str, RigidPayload]:
+        """The rigid payloads attached now, by name (a copy)."""
+        return {n: p for n, p in self._attached.items() if n in self.payloads}
+
     def detach(self, name: str) -> None:
         """Drop the attached or hanging payload ``name`` now."""
         ph = self.phase_info[int(self.clock[K.CLK_PHASE])]
@@ -313,11 +319,12 @@ class Flight:
         config = sc.l1_config()  # validates the name and the architecture
         if controller == "motors":
             raise ParameterError("controller", controller, "cannot switch to motors mid-flight")
+        packed = config.pack(self.outer_period * self.dt)  # validates before anything changes
         self.scenario = sc
         self.stack = _STACKS[controller]
         self.l1_arch = ARCHITECTURES[config.architecture]
         self.l1K = config.gains()
-        self.l1P = config.pack(self.outer_period * self.dt)
+        self.l1P = packed
         self.l1S[:] = 0.0
         self.bl_state[:] = 0.0
 

@@ -1,8 +1,10 @@
-"""Fixtures of the browser tests: one lab server and one headless Chromium page per module.
+"""Fixtures of the browser tests: one lab server, one headless Chromium, pages on demand.
 
 Chromium is Debian's (``/usr/bin/chromium``, or the path in the ``CHROMIUM`` environment
 variable), driven by Playwright's sync API with software WebGL (SwiftShader). A missing
-Chromium fails the tests: it is never a reason to skip them.
+Chromium fails the tests: it is never a reason to skip them. The vehicle casts no shadow
+in the tests (software rendering of shadows costs about a third of the run on 2 cores,
+viser-notes P12); ``SHADOWS=1`` turns them on.
 """
 
 from __future__ import annotations
@@ -12,11 +14,14 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import pytest
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import BrowserContext, Page, sync_playwright
 
 from lab.app.server import LabApp
+from lab.app.session import FlightSession
+from lab.app.view import ClientView
 
 #: viser-notes section 1: software WebGL through SwiftShader; never pass --use-gl (P2)
 CHROME_ARGS = [
@@ -58,10 +63,53 @@ def chromium_executable() -> str:
     return path
 
 
+@dataclass
+class Browser:
+    """A page showing the lab, and the server-side view and session of that browser."""
+
+    page: Page
+    client_id: int
+    app: LabApp
+
+    @property
+    def view(self) -> ClientView:
+        view = self.app.view_of(self.client_id)
+        assert view is not None, f"browser {self.client_id} has no view"
+        return view
+
+    @property
+    def session(self) -> FlightSession:
+        return self.view.session
+
+
+def open_lab(context: BrowserContext, app: LabApp, page: Page | None = None) -> Browser:
+    """Open the lab in ``page`` (default a new tab) and wait until it is fully drawn.
+
+    Ready means: the scene replay has the vehicle and its overlays (viser-notes P3: the
+    server registers a browser only after its first camera message) and the server has
+    built the browser's view.
+    """
+    before = set(app.views)
+    pg = page if page is not None else context.new_page()
+    pg.set_default_timeout(30_000)
+    pg.goto(app.url)
+    pg.wait_for_function(
+        "names => { const t = window.__viserSceneTree;"
+        " if (!t) return false; const s = t.getState();"
+        " return names.every(n => n in s); }",
+        arg=list(app.node_names()),
+        timeout=STARTUP_TIMEOUT * 1000,
+    )
+    wait_until(lambda: set(app.views) - before, STARTUP_TIMEOUT, "the browser's view")
+    (client_id,) = set(app.views) - before
+    return Browser(pg, client_id, app)
+
+
 @pytest.fixture(scope="module")
 def app() -> Iterator[LabApp]:
     """A running lab on a free loopback port."""
-    lab = LabApp(host="127.0.0.1", port=0, verbose=False)
+    shadows = os.environ.get("SHADOWS", "0") == "1"
+    lab = LabApp(host="127.0.0.1", port=0, verbose=False, shadows=shadows)
     try:
         yield lab
     finally:
@@ -69,15 +117,15 @@ def app() -> Iterator[LabApp]:
 
 
 @pytest.fixture(scope="module")
-def page(app: LabApp) -> Iterator[Page]:
-    """One headless Chromium page showing the lab, once its scene replay has arrived."""
+def context() -> Iterator[BrowserContext]:
+    """One headless Chromium (a persistent context in a temporary profile)."""
     executable = chromium_executable()
     with (
         sync_playwright() as pw,
         tempfile.TemporaryDirectory(prefix="l1lab-chromium-") as user_dir,
     ):
         # P1: the profile directory goes to launch_persistent_context, not to args
-        context = pw.chromium.launch_persistent_context(
+        ctx = pw.chromium.launch_persistent_context(
             user_dir,
             executable_path=executable,
             headless=True,
@@ -85,20 +133,13 @@ def page(app: LabApp) -> Iterator[Page]:
             viewport=VIEWPORT,
         )
         try:
-            pg = context.pages[0] if context.pages else context.new_page()
-            pg.set_default_timeout(30_000)
-            pg.goto(app.url)
-            pg.wait_for_function(
-                "names => { const t = window.__viserSceneTree;"
-                " if (!t) return false; const s = t.getState();"
-                " return names.every(n => n in s); }",
-                arg=list(app.scene.node_names),
-                timeout=STARTUP_TIMEOUT * 1000,
-            )
-            # P3: connected is not registered; the server counts a client after its camera
-            wait_until(
-                lambda: len(app.server.get_clients()) >= 1, STARTUP_TIMEOUT, "client registration"
-            )
-            yield pg
+            yield ctx
         finally:
-            context.close()
+            ctx.close()
+
+
+@pytest.fixture(scope="module")
+def browser(app: LabApp, context: BrowserContext) -> Browser:
+    """The first browser tab showing the lab (shared by the tests of a module)."""
+    first = context.pages[0] if context.pages else None
+    return open_lab(context, app, first)

@@ -1,33 +1,52 @@
 """End-to-end tests of the browser lab in headless Chromium.
 
-One lab server and one page per module (``conftest.py``). Everything is checked with
-deadlines and polling, never with rates: headless SwiftShader on 2 shared cores applies only
-a few display updates per second (viser-notes P12).
+One lab server, one Chromium and one first tab per module (``conftest.py``); the tests run
+in file order and share that tab's flight, each leaving it as a free hover flight. Every
+check uses deadlines and polling, never rates: headless SwiftShader on 2 shared cores
+applies only a few display updates per second (viser-notes P12).
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
-from playwright.sync_api import Page, expect
+from playwright.sync_api import BrowserContext, Locator, Page, expect
 
-from lab.app.server import PLOT_POINTS, LabApp
-from lab.sim.reference import Hold
-from lab.sim.scenario import Scenario
-from tests.app.conftest import wait_until
+from lab.app.panels import PLOT_POINTS
+from lab.app.server import LabApp
+from lab.app.vehicle import with_mass
+from tests.app.conftest import Browser, open_lab, wait_until
 
-pytestmark = pytest.mark.browser
+pytestmark = [
+    pytest.mark.browser,
+    # a closing tab still gets the display thread's updates until viser reports it gone
+    pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection"),
+]
 
 SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", Path(__file__).parent / "screenshots"))
 
 _POSE_JS = "name => { const p = window.__viserMutable.nodePoseData[name];"
 _POSE_JS += " return p ? {position: Array.from(p.position), wxyz: Array.from(p.wxyz)} : null; }"
+
+#: the browser's copy of every mounted uPlot chart: title, series labels, last values
+_UPLOTS_JS = """() => {
+  const u = window.__viserTestpoints?.uplots; if (!u) return [];
+  return Object.values(u).filter(e => e.chart).map(e => {
+    const c = e.chart;
+    return {title: c.root.querySelector('.u-title')?.textContent ?? '',
+            labels: c.series.map(s => s.label), len: c.data[0].length,
+            xmin: c.scales.x.min, xmax: c.scales.x.max,
+            last: c.data.map(d => d[d.length - 1]),
+            mean: c.data.slice(1).map(d => d.slice(-100).reduce((a, b) => a + b, 0) / 100)};
+  });
+}"""
 
 
 def browser_pose(page: Page, name: str) -> dict[str, list[float]] | None:
@@ -35,147 +54,346 @@ def browser_pose(page: Page, name: str) -> dict[str, list[float]] | None:
     return page.evaluate(_POSE_JS, name)
 
 
-def ensure_playing(page: Page, app: LabApp) -> None:
-    """Press Play in the browser if the lab is paused."""
-    if not app.playing:
-        page.get_by_role("button", name="Play").click()
-        wait_until(lambda: app.playing, 30, "the lab to play")
+def scene_nodes(page: Page) -> set[str]:
+    """Names in the browser's scene tree."""
+    return set(page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
 
 
-def test_page_loads_with_gui_and_scene(page: Page, app: LabApp) -> None:
-    for label in ("Play", "Pause", "Reset"):
-        expect(page.get_by_role("button", name=label)).to_be_visible()
-    expect(page.get_by_text("position vs reference").first).to_be_visible()
+def chart(page: Page, title_start: str) -> dict | None:
+    """The browser's copy of the uPlot chart whose title starts with ``title_start``."""
+    for c in page.evaluate(_UPLOTS_JS):
+        if c["title"].startswith(title_start):
+            return c
+    return None
+
+
+def hide_notifications(page: Page, hidden: bool = True) -> None:
+    """Hide toasts for a screenshot (P11: the SwiftShader warning covers the scene).
+
+    They are hidden with a style sheet, not removed: removing Mantine's nodes under React
+    crashes the page when a toast later closes ("removeChild ... not a child").
+    """
+    page.evaluate(
+        """hidden => {
+          let s = document.getElementById('l1lab-hide-toasts');
+          if (hidden && !s) {
+            s = document.createElement('style'); s.id = 'l1lab-hide-toasts';
+            s.textContent = '.mantine-Notification-root { visibility: hidden !important; }';
+            document.head.appendChild(s);
+          } else if (!hidden && s) { s.remove(); }
+        }""",
+        hidden,
+    )
+
+
+def tab(page: Page, name: str) -> None:
+    """Show a tab (P10: content in an inactive tab cannot be clicked).
+
+    The page is brought to the front first: a background browser tab stops rendering, and
+    viser applies its messages in the render loop (P17).
+    """
+    page.bring_to_front()
+    page.get_by_role("tab", name=name, exact=True).click()
+
+
+def choose(page: Page, label: str, option: str) -> None:
+    """Pick ``option`` in the viser dropdown labelled ``label`` (a Mantine Select)."""
+    page.get_by_label(label, exact=True).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def slider_input(page: Page, label: str) -> Locator:
+    """The text box that goes with the slider labelled exactly ``label``."""
+    lab = page.locator("label").filter(has_text=re.compile(rf"^{re.escape(label)}$"))
+    uuid = lab.first.get_attribute("for")
+    return page.locator(f"[id='{uuid}'] + div input")
+
+
+def screenshot(page: Page, name: str) -> Path:
+    """Save a full-page screenshot into SCREENSHOT_DIR (kept by CI)."""
+    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
+    path = SCREENSHOT_DIR / name
+    page.bring_to_front()
+    hide_notifications(page)
+    try:
+        page.screenshot(path=str(path))
+    finally:
+        hide_notifications(page, hidden=False)
+    return path
+
+
+def ensure_playing(b: Browser) -> None:
+    if not b.session.playing:
+        tab(b.page, "Fly")
+        b.page.get_by_role("button", name="Play").click()
+        wait_until(lambda: b.session.playing, 30, "the lab to play")
+
+
+# ---------------------------------------------------------------------------------- tests
+def test_page_loads_and_scene_draws(browser: Browser, app: LabApp) -> None:
+    page = browser.page
+    for name in ("Fly", "Vehicle", "L1", "Lesson", "Plots", "Analysis"):
+        expect(page.get_by_role("tab", name=name, exact=True)).to_be_visible()
     page.wait_for_function(
         "() => { const r = window.__viserTestpoints?.rendererInfo?.render;"
         " return r && r.calls > 0 && r.triangles > 0; }",
         timeout=60_000,
     )
-    names = set(page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
-    missing = {*app.scene.node_names, "/ground", "/reference"} - names
+    missing = set(app.node_names()) - scene_nodes(page)
     assert not missing, f"scene nodes missing in the browser: {sorted(missing)}"
-    tree = page.evaluate(
+    types = page.evaluate(
         "() => { const s = window.__viserSceneTree.getState();"
         " return Object.fromEntries(Object.entries(s).map(([k, v]) => [k, v.message?.type])); }"
     )
-    assert tree["/quad/body"] == "GlbMessage"
-    assert tree["/quad/rotor1/blades"] == "GlbMessage"
-    assert tree["/reference"] == "IcosphereMessage"
-
-
-def test_quad_pose_streams_while_playing(page: Page, app: LabApp) -> None:
-    ensure_playing(page, app)
-    wait_until(lambda: browser_pose(page, "/quad") is not None, 30, "a /quad pose in the browser")
+    assert types["/quad/body"] == "GlbMessage"
+    assert types["/quad/inertia"] == "IcosphereMessage"
+    assert types["/quad/thrust"] == "ArrowMessage"
+    assert types["/trails/flown"] == "LineSegmentsMessage"
+    # live: the pose streams and the rotors spin
+    wait_until(lambda: browser_pose(page, "/quad") is not None, 30, "a /quad pose")
     first = browser_pose(page, "/quad")
-    rotor_first = browser_pose(page, "/quad/rotor1")
-    frames0 = app.frames
-
-    def moved() -> bool:
-        now = browser_pose(page, "/quad")
-        return now is not None and (
-            max(abs(a - b) for a, b in zip(now["position"], first["position"], strict=True)) > 1e-5
-            or max(abs(a - b) for a, b in zip(now["wxyz"], first["wxyz"], strict=True)) > 1e-6
-        )
-
-    wait_until(moved, 30, "the browser's /quad pose to change")
-    wait_until(
-        lambda: browser_pose(page, "/quad/rotor1")["wxyz"] != rotor_first["wxyz"],
-        30,
-        "rotor 1 to spin in the browser",
-    )
-    assert app.frames > frames0
+    rotor = browser_pose(page, "/quad/rotor1")
+    wait_until(lambda: browser_pose(page, "/quad") != first, 30, "the /quad pose to change")
+    wait_until(lambda: browser_pose(page, "/quad/rotor1") != rotor, 30, "rotor 1 to spin")
     pose = browser_pose(page, "/quad")
-    assert all(math.isfinite(v) for v in pose["position"] + pose["wxyz"])
     assert abs(np.linalg.norm(pose["wxyz"]) - 1.0) < 1e-6
-
-
-def test_pause_freezes_time_and_play_resumes(page: Page, app: LabApp) -> None:
-    ensure_playing(page, app)
-    page.get_by_role("button", name="Pause").click()
-    wait_until(lambda: not app.playing, 30, "the pause click to reach Python")
-    expect(page.get_by_text("paused")).to_be_visible(timeout=30_000)
-    with app.lock:
-        t_paused = app.flight.t
-    time.sleep(1.0)
-    with app.lock:
-        assert app.flight.t == t_paused
-    page.get_by_role("button", name="Play").click()  # Playwright waits until it is enabled
-    wait_until(lambda: app.playing, 30, "the play click to reach Python")
-    wait_until(lambda: app.flight.t > t_paused + 0.2, 30, "simulated time to advance again")
-    expect(page.get_by_text("flying")).to_be_visible(timeout=30_000)
-
-
-def test_reset_brings_time_back_to_zero(page: Page, app: LabApp) -> None:
-    ensure_playing(page, app)
-    wait_until(lambda: app.flight.t > 1.0, 30, "the flight to pass t = 1 s")
-    resets0 = app.resets
-    page.get_by_role("button", name="Reset").click()
-    wait_until(lambda: app.resets > resets0, 30, "the reset click to reach Python")
-    with app.lock:
-        t_after = app.flight.t
-    assert t_after < 1.0, f"t = {t_after} s just after the reset"
-    assert app.last_stop_reason is None  # a reset is not a crash
-
-
-def test_uplot_mounted_with_live_data(page: Page, app: LabApp) -> None:
-    ensure_playing(page, app)
-    js = (
-        "() => { const u = window.__viserTestpoints?.uplots; if (!u) return null;"
-        " const c = Object.values(u)[0]?.chart; if (!c) return null;"
-        " return {n: c.data.length, len: c.data[0].length,"
-        " labels: c.series.map(s => s.label),"
-        " xmin: c.scales.x.min, xmax: c.scales.x.max,"
-        " last: c.data.map(d => d[d.length - 1])}; }"
-    )
-    page.wait_for_function(f"() => ({js})() !== null", timeout=60_000)
-    info = page.evaluate(js)
-    assert info["n"] == 5
-    assert info["len"] == PLOT_POINTS
-    assert info["labels"][1:] == ["x [m]", "x_des", "z [m]", "z_des"]
-    assert info["xmin"] <= -9.0 and info["xmax"] >= -0.5
-    assert all(v is not None and math.isfinite(v) for v in info["last"])
-    # the reference z of the hover-step scenario is 1 m
-    assert info["last"][4] == pytest.approx(1.0)
-    # live: the browser's copy follows the server's pushes
-    first = info["last"]
-    wait_until(lambda: page.evaluate(js)["last"] != first, 30, "the uPlot data to change")
-
-
-def test_screenshot(page: Page, app: LabApp) -> None:
-    ensure_playing(page, app)
-    # after the step at t = 3 s the vehicle flies towards x = 1 m
-    wait_until(lambda: app.flight.t > 5.0, 60, "the flight to pass t = 5 s")
-    time.sleep(1.0)
-    # P11: the "Software WebGL rendering detected" toast covers the scene
-    page.evaluate(
-        "() => document.querySelectorAll('.mantine-Notification-root').forEach(n => n.remove())"
-    )
-    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
-    path = SCREENSHOT_DIR / "lab.png"
-    page.screenshot(path=str(path))
-    assert path.is_file()
-    with Image.open(path) as img:
-        scene = img.convert("RGB").crop((0, 0, 900, 800))
-        colors = scene.getcolors(maxcolors=1 << 20)
-    assert colors is not None and len(colors) > 50, "the 3D view looks blank"
     assert app.error is None
 
 
-def test_stop_reason_shown_then_reset() -> None:
-    """A flight that falls (rotors off) stops on the ground, shows why, and restarts."""
-    falling = Scenario(
-        name="rotors-off",
-        controller="motors",
-        fixed_forces=(0.0, 0.0, 0.0, 0.0),
-        reference=Hold(position=(0.0, 0.0, 1.0)),
-        duration=60.0,
+def test_each_tab_has_its_elements(browser: Browser) -> None:
+    page = browser.page
+    tab(page, "Fly")
+    for name in ("Play", "Pause", "Reset", "Fly this reference"):
+        expect(page.get_by_role("button", name=name, exact=True)).to_be_visible()
+    for label in ("speed", "controller", "reference", "camera follows"):
+        expect(page.get_by_label(label, exact=True)).to_be_visible()
+    tab(page, "Vehicle")
+    expect(page.locator("label").filter(has_text=re.compile(r"^mass \[kg\]$"))).to_be_visible()
+    expect(page.get_by_label("Jzz [1e-3 kg m^2]")).to_have_value("4.8")
+    for name in ("Apply inertia", "Attach payload", "Detach"):
+        expect(page.get_by_role("button", name=name, exact=True)).to_be_visible()
+    expect(page.get_by_text("hover is feasible").first).to_be_visible()
+    tab(page, "L1")
+    expect(page.get_by_label("omega_c [rad/s]")).to_have_value("1.8")
+    expect(page.get_by_label("predictor pole m [1/s]")).to_have_value("2.1")
+    expect(page.get_by_role("button", name="Thesis defaults")).to_be_visible()
+    tab(page, "Lesson")
+    expect(page.get_by_label("lesson", exact=True)).to_be_visible()
+    expect(page.get_by_role("button", name="Run lesson")).to_be_visible()
+    # the plots: six charts on a fixed 10 s window relative to now (P7, P8)
+    tab(page, "Plots")
+    wait_until(lambda: len(page.evaluate(_UPLOTS_JS)) >= 6, 60, "six uPlot charts mounted")
+    charts = page.evaluate(_UPLOTS_JS)
+    titles = {c["title"] for c in charts}
+    for t in ("x: position", "y: position", "z: position", "sigma_hat", "u per axis", "rotor"):
+        assert any(title.startswith(t) for title in titles), (t, titles)
+    for c in charts:
+        assert c["len"] == PLOT_POINTS
+        assert c["xmin"] <= -9.0 and c["xmax"] >= -0.5
+        assert all(v is not None and math.isfinite(v) for v in c["last"])
+    assert chart(page, "z: position")["last"][2] == pytest.approx(1.0)  # z_des = 1 m
+    # the analysis: Bode (plotly), the L1 numbers, the load map, observability
+    tab(page, "Analysis")
+    page.wait_for_selector(".js-plotly-plot .main-svg", timeout=60_000)
+    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
+    page.locator(".js-plotly-plot").first.screenshot(path=str(SCREENSHOT_DIR / "bode.png"))
+    expect(page.get_by_text("L1-norm condition holds").first).to_be_visible()
+    expect(page.get_by_text("gamma_1 / gamma_0").first).to_be_visible()
+    expect(page.get_by_text("max hover mass vs CG offset").first).to_be_visible(timeout=30_000)
+    page.get_by_role("button", name="Compute observability").click()
+    expect(page.get_by_text(re.compile(r"rank \d+ of 22")).first).to_be_visible(timeout=60_000)
+    screenshot(page, "analysis.png")
+
+
+def test_mass_slider_changes_the_flight(browser: Browser) -> None:
+    page, s = browser.page, browser.session
+    ensure_playing(browser)
+    tab(page, "Plots")
+    wait_until(lambda: chart(page, "rotor") is not None, 30, "the rotor-force chart")
+    assert chart(page, "rotor")["last"][1] < 1.2  # about m g / 4 = 1.05 N in hover
+    tab(page, "Vehicle")
+    box = slider_input(page, "mass [kg]")
+    box.fill("0.6")
+    box.press("Enter")
+    wait_until(lambda: abs(s.base.m - 0.6) < 1e-9, 30, "the mass change to reach the flight")
+    assert s.flight.truth_now().m == pytest.approx(0.6)
+    expect(page.get_by_text(re.compile(r"m = 0\.600 kg, r_off"))).to_be_visible()
+    # the rotors carry the heavier vehicle: about 0.6 x 9.81 / 4 = 1.47 N each
+    tab(page, "Plots")
+    wait_until(lambda: chart(page, "rotor")["last"][1] > 1.35, 30, "F1 to rise in the plot")
+    with s.lock:
+        s.set_base(with_mass(s.base, 0.429))
+
+
+def test_payload_makes_sigma_hat_move(browser: Browser) -> None:
+    page, s = browser.page, browser.session
+    ensure_playing(browser)
+    assert s.controller == "l1_velocity"
+    tab(page, "Plots")
+    wait_until(lambda: chart(page, "sigma_hat") is not None, 30, "the sigma_hat chart")
+    # sigma_hat chatters (Gamma = 1000 against sensor noise, lab.control.l1): compare the
+    # mean over the last 5 s of x and y (the clamp sits off-centre, aft and right)
+    before = max(abs(v) for v in chart(page, "sigma_hat")["mean"][:2])
+    tab(page, "Vehicle")
+    expect(page.get_by_label("payload", exact=True)).to_have_value("clamp")
+    page.get_by_role("button", name="Attach payload").click()
+    wait_until(lambda: "clamp" in s.flight.payloads, 30, "the clamp to be attached")
+    assert s.flight.truth_now().m == pytest.approx(0.429 + 0.063)
+    wait_until(
+        lambda: "/quad/payload/clamp" in scene_nodes(page), 30, "the clamp drawn on the vehicle"
     )
-    lab = LabApp(host="127.0.0.1", port=0, verbose=False, scenario=falling)
+    # the L1 blocks estimate the disturbance: sigma_hat moves, in the server and the plot
+    wait_until(lambda: np.max(np.abs(s.flight.l1S[:, 1])) > 0.1, 30, "sigma_hat in the flight")
+    tab(page, "Plots")
+    wait_until(
+        lambda: max(abs(v) for v in chart(page, "sigma_hat")["mean"][:2]) > max(0.08, 2 * before),
+        30,
+        f"sigma_hat x or y to move in the plot (from {before:.3g})",
+    )
+    tab(page, "Vehicle")
+    page.get_by_role("button", name="Detach").click()
+    wait_until(lambda: s.flight.payloads == (), 30, "the clamp to be dropped")
+    wait_until(lambda: "/quad/payload/clamp" not in scene_nodes(page), 30, "the clamp removed")
+
+
+def test_impossible_values_notify_and_the_flight_continues(browser: Browser) -> None:
+    page, s = browser.page, browser.session
+    ensure_playing(browser)
+    J_before = s.base.J.copy()
+    tab(page, "Vehicle")
+    page.get_by_label("Jzz [1e-3 kg m^2]").fill("10")
+    page.get_by_role("button", name="Apply inertia").click()
+    expect(page.get_by_text("triangle inequality").first).to_be_visible(timeout=30_000)
+    expect(page.get_by_text("The flight goes on unchanged").first).to_be_visible()
+    assert np.array_equal(s.base.J, J_before)
+    assert np.array_equal(s.flight.truth_now().J, J_before)
+    t0 = s.flight.t
+    wait_until(lambda: s.flight.t > t0 + 0.5, 30, "the flight to go on")
+    assert s.flight.running
+    page.get_by_label("Jzz [1e-3 kg m^2]").fill("4.8")
+    # an impossible tuning: omega_c <= 0
+    tab(page, "L1")
+    page.get_by_label("omega_c [rad/s]").fill("-1")
+    expect(page.get_by_text("the filter cutoff must be > 0").first).to_be_visible(timeout=30_000)
+    assert s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8)
+    # a possible one is applied at once, and the analysis follows
+    page.get_by_label("omega_c [rad/s]").fill("1.5")
+    wait_until(
+        lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.5),
+        30,
+        "the new cutoff",
+    )
+    assert s.flight.scenario.l1.axes[1].omega_c == pytest.approx(1.5)  # x and y together
+    choose(page, "adaptation law", "piecewise")
+    wait_until(
+        lambda: s.flight.scenario.l1.axes[0].law == "piecewise", 30, "the piecewise law live"
+    )
+    tab(page, "Analysis")
+    expect(page.get_by_text("omega_c = 1.5 rad/s").first).to_be_visible(timeout=30_000)
+    tab(page, "L1")
+    page.get_by_role("button", name="Thesis defaults").click()
+    wait_until(
+        lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8), 30, "defaults"
+    )
+    assert s.flight.scenario.l1.axes[0].law == "projection"
+
+
+def test_a_lesson_runs_to_its_table(browser: Browser) -> None:
+    page, s = browser.page, browser.session
+    ensure_playing(browser)
+    tab(page, "Fly")
+    choose(page, "speed", "x4")
+    wait_until(lambda: s.speed == 4.0, 30, "speed x4")
+    tab(page, "Lesson")
+    choose(page, "lesson", "hover-disturbance")
+    expect(page.get_by_text("A mass clamped on in hover").first).to_be_visible()
+    expect(page.get_by_text("What you will learn").first).to_be_visible()  # the sheet
+    page.get_by_label("quick run (short flights)").check()
+    page.get_by_role("button", name="Run lesson").click()
+    wait_until(lambda: s.lesson is not None, 30, "the lesson to start")
+    assert set(s.ghosts) == {"baseline", "l1_position", "l1_attitude"}
+    wait_until(
+        lambda: {"/ghosts/baseline", "/ghosts/l1_attitude"} <= scene_nodes(page),
+        30,
+        "the ghosts drawn",
+    )
+    time.sleep(0.5)
+    screenshot(page, "lesson-flying.png")
+    wait_until(lambda: s.lesson is not None and s.lesson.done, 90, "the lesson to end")
+    expect(page.get_by_text("mean position error over").first).to_be_visible(timeout=30_000)
+    for name in ("baseline nonlinear", "velocity-based L1", "attitude-based L1"):
+        expect(page.get_by_role("cell", name=name, exact=True)).to_be_visible()
+    expect(page.get_by_role("cell", name="0.233", exact=True)).to_be_visible()  # the thesis's
+    assert "thesis [m]" in s.lesson.results
+    screenshot(page, "lesson-table.png")
+    page.get_by_role("button", name="End lesson").click()
+    wait_until(lambda: s.lesson is None and not s.ghosts, 30, "back to the free flight")
+    wait_until(lambda: "/ghosts/baseline" not in scene_nodes(page), 30, "the ghosts removed")
+    tab(page, "Fly")
+    choose(page, "speed", "x1")
+    wait_until(lambda: s.speed == 1.0, 30, "speed x1")
+
+
+def test_two_browsers_fly_independently(
+    browser: Browser, app: LabApp, context: BrowserContext
+) -> None:
+    one = browser
+    ensure_playing(one)
+    two = open_lab(context, app)
     try:
-        wait_until(lambda: lab.last_stop_reason is not None, 30, "the flight to stop")
-        assert "ground" in lab.last_stop_reason
-        wait_until(lambda: "stopped" in lab.status.content, 30, "the stop reason in the status")
-        wait_until(lambda: lab.resets >= 1, 30, "the automatic reset")
-        assert lab.error is None
+        assert len(app.views) == 2
+        s1, s2 = one.session, two.session
+        assert s1 is not s2
+        # a different controller in the second browser only
+        tab(two.page, "Fly")
+        choose(two.page, "controller", "baseline")
+        wait_until(lambda: s2.controller == "baseline", 30, "browser 2's controller")
+        assert s1.controller == "l1_velocity"
+        # pausing the first browser leaves the second flying
+        tab(one.page, "Fly")
+        one.page.get_by_role("button", name="Pause").click()
+        wait_until(lambda: not s1.playing, 30, "browser 1 paused")
+        t1, t2 = s1.flight.t, s2.flight.t
+        wait_until(lambda: s2.flight.t > t2 + 0.5, 30, "browser 2 to keep flying")
+        assert s1.flight.t == t1
+        screenshot(two.page, "second-browser.png")
+        # presenter mode: the second browser follows the first one's flight, then its own
+        tab(one.page, "Fly")
+        one.page.get_by_text("Classroom", exact=True).click()
+        one.page.get_by_role("button", name="Present my flight to everyone").click()
+        wait_until(lambda: two.view.session is s1, 30, "browser 2 to follow the presenter")
+        tab(two.page, "Fly")
+        two.page.get_by_text("Classroom", exact=True).click()
+        expect(two.page.get_by_text("Following").first).to_be_visible(timeout=30_000)
+        tab(one.page, "Fly")
+        one.page.get_by_role("button", name="Stop presenting").click()
+        wait_until(lambda: two.view.session is s2, 30, "browser 2 back to its own flight")
+        one.page.get_by_role("button", name="Play").click()
+        wait_until(lambda: s1.playing, 30, "browser 1 playing again")
     finally:
-        lab.stop()
+        two.page.close()
+    # a closed tab takes its view and its flight with it
+    wait_until(lambda: len(app.views) == 1, 30, "the closed tab's view to go")
+    assert two.client_id not in app.sessions
+
+
+def test_screenshot(browser: Browser, app: LabApp) -> None:
+    page, s = browser.page, browser.session
+    ensure_playing(browser)
+    tab(page, "Vehicle")
+    page.get_by_role("button", name="Attach payload").click()
+    wait_until(lambda: "clamp" in s.flight.payloads, 30, "the clamp")
+    tab(page, "Fly")
+    choose(page, "reference", "step")
+    page.get_by_role("button", name="Fly this reference").click()
+    wait_until(lambda: s.reference_kind == "step", 30, "the step reference")
+    t0 = s.flight.t
+    wait_until(lambda: s.flight.t > t0 + 4.0, 60, "the step to be flown")
+    tab(page, "Plots")
+    time.sleep(1.0)
+    path = screenshot(page, "lab.png")
+    with Image.open(path) as img:
+        scene = img.convert("RGB").crop((400, 100, 920, 700))
+        colors = scene.getcolors(maxcolors=1 << 20)
+    assert colors is not None and len(colors) > 50, "the 3D view looks blank"
+    assert app.error is None

@@ -1,0 +1,68 @@
+"""A constant-length ring buffer of logged samples, resampled for live plots.
+
+The live plots show the last ``span`` seconds on a fixed grid of times relative to now
+(t - now <= 0), from a buffer that is pre-filled at every reset: the x-span of a uPlot chart
+then never changes, which keeps charts in hidden tabs right (viser-notes P7, P8).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class History:
+    """The latest ``capacity`` samples (time [s] and ``n_columns`` values each).
+
+    Args:
+        n_columns: values per sample.
+        capacity: samples kept; older ones are overwritten.
+    """
+
+    def __init__(self, n_columns: int, capacity: int) -> None:
+        self.n_columns = n_columns
+        self.capacity = capacity
+        self._data = np.zeros((capacity, 1 + n_columns))
+        self._head = 0  # index of the next write
+
+    def fill(self, t: float, row: np.ndarray, span: float) -> None:
+        """Pre-fill the whole buffer with ``row`` held over [t - span, t] [s]."""
+        self._data[:, 0] = np.linspace(t - span, t, self.capacity)
+        self._data[:, 1:] = np.asarray(row, dtype=float)
+        self._head = 0
+
+    def extend(self, t: np.ndarray, rows: np.ndarray) -> None:
+        """Append samples at times ``t`` (n,) with values ``rows`` (n, n_columns)."""
+        n = len(t)
+        if n == 0:
+            return
+        if n >= self.capacity:
+            t, rows, n = t[-self.capacity :], rows[-self.capacity :], self.capacity
+        idx = (self._head + np.arange(n)) % self.capacity
+        self._data[idx, 0] = t
+        self._data[idx, 1:] = rows
+        self._head = int((self._head + n) % self.capacity)
+
+    def ordered(self) -> np.ndarray:
+        """All samples, oldest first, shape (capacity, 1 + n_columns)."""
+        return np.roll(self._data, -self._head, axis=0)
+
+    @property
+    def latest(self) -> np.ndarray:
+        """The newest sample (time first)."""
+        return self._data[(self._head - 1) % self.capacity].copy()
+
+    def window(self, span: float, points: int) -> tuple[np.ndarray, np.ndarray]:
+        """The last ``span`` seconds on ``points`` times relative to now.
+
+        Returns:
+            ``(grid, values)``: grid (points,) from -span to 0 [s]; values (points, n_columns),
+            linearly interpolated (held before the oldest sample).
+        """
+        data = self.ordered()
+        t = data[:, 0]
+        grid = np.linspace(-span, 0.0, points)
+        at = t[-1] + grid
+        values = np.empty((points, self.n_columns))
+        for c in range(self.n_columns):
+            values[:, c] = np.interp(at, t, data[:, 1 + c])
+        return grid, values

@@ -1,0 +1,155 @@
+"""The live plots of one browser (uPlot): position vs reference, sigma_hat, u, rotor forces.
+
+Every chart plots t - now [s] on a fixed grid over a constant-length history, so its x-span
+never changes (viser-notes P7, P8), and a y axis wide enough for its tick labels (P9). The
+x scale is also locked to [-span, 0] (a tuple range): with only P8's constant buffers, a
+chart hidden for a few seconds (another tab shown) came back with an x window of [0, 1]
+(seen in headless Chromium); with the locked range viser's zoom-keeping code leaves it be.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import viser
+import viser.uplot as U
+
+from lab.app.session import COLUMNS, PLOT_SPAN
+
+#: points per plotted series
+PLOT_POINTS = 200
+AXIS_COLORS = ("#d62728", "#2ca02c", "#1f77b4")
+ROTOR_COLORS = ("#f08c14", "#2ca02c", "#1f77b4", "#9467bd")
+LIMIT_COLOR = "#888888"
+
+
+def _axes() -> tuple[U.Axis, U.Axis]:
+    return (U.Axis(size=30), U.Axis(size=56))
+
+
+def signal_units(controller: str) -> tuple[str, ...]:
+    """Labels of the three L1 axes with their units for ``controller`` (empty for baseline)."""
+    if controller == "l1_attitude":
+        return ("phi [rad]", "theta [rad]", "vz [m/s]")
+    if controller == "l1_velocity":
+        return ("x [m/s]", "y [m/s]", "z [m/s]")
+    if controller == "l1_position":
+        return ("x [m]", "y [m]", "z [m]")
+    return ()
+
+
+class _Chart:
+    """One uPlot chart; the x axis is t - now [s] (the first series' label, in the legend).
+
+    Its options are never reassigned while it streams: a changed option makes the browser
+    rebuild the chart, and rebuilding it at the plot rate loses its x window (P8). The y axis
+    auto-ranges, or is locked to ``y_range``.
+    """
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        title: str,
+        series: tuple[U.Series, ...],
+        n: int,
+        height: int = 150,
+        y_range: tuple[float, float] | None = None,
+    ) -> None:
+        grid = np.linspace(-PLOT_SPAN, 0.0, PLOT_POINTS)
+        data = (grid, *[np.zeros(PLOT_POINTS) for _ in range(n)])
+        # a fixed x range: viser then leaves the x window alone, which keeps a chart right
+        # after it was hidden (in another tab, or a minimised panel; see the module docstring)
+        scales: dict[str, U.Scale] = {"x": U.Scale(time=False, range=(-PLOT_SPAN, 0.0))}
+        if y_range is not None:
+            scales["y"] = U.Scale(range=y_range)
+        self.handle = gui.add_uplot(
+            data,
+            (U.Series(label="t - now [s]"), *series),
+            title=title,
+            scales=scales,
+            axes=_axes(),
+            height=height,
+            aspect=2.0,
+        )
+
+    def push(self, grid: np.ndarray, columns: list[np.ndarray]) -> None:
+        self.handle.data = (grid, *columns)
+
+
+class LivePlots:
+    """The Plots tab: six uPlot charts fed from the session's history at ~10 Hz.
+
+    Args:
+        gui: the browser's GUI API (inside the tab to fill).
+        F_min: lowest rotor thrust [N]; F_max: highest [N] (drawn as limits).
+        controller: the vehicle's controller (labels of the L1 signals).
+    """
+
+    def __init__(
+        self, gui: viser.GuiApi, F_min: float, F_max: float, controller: str = "l1_velocity"
+    ) -> None:
+        self.F_min, self.F_max = F_min, F_max
+        self.controller = controller
+        self.positions = []
+        for a, name in enumerate("xyz"):
+            c = AXIS_COLORS[a]
+            self.positions.append(
+                _Chart(
+                    gui,
+                    f"{name}: position vs reference [m]",
+                    (
+                        U.Series(label=f"{name} [m]", stroke=c, width=2),
+                        U.Series(label=f"{name}_des", stroke="#d62828", width=1.5, dash=[6, 4]),
+                    ),
+                    2,
+                    height=120,
+                )
+            )
+        self.sigma = _Chart(
+            gui, "sigma_hat per axis", self._signal_series("sigma_hat", controller), 3
+        )
+        self.u = _Chart(gui, "u per axis (L1 output)", self._signal_series("u", controller), 3)
+        rotor_series = tuple(
+            U.Series(label=f"F{i + 1} [N]", stroke=ROTOR_COLORS[i], width=1.5) for i in range(4)
+        )
+        limits = (
+            U.Series(label="F_min", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
+            U.Series(label="F_max", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
+        )
+        top = math.ceil(F_max * 1.1 * 2) / 2
+        self.forces = _Chart(
+            gui, "rotor forces and their limits", rotor_series + limits, 6, y_range=(0.0, top)
+        )
+        self.handles = [c.handle for c in (*self.positions, self.sigma, self.u, self.forces)]
+
+    @staticmethod
+    def _signal_series(prefix: str, controller: str = "l1_velocity") -> tuple[U.Series, ...]:
+        units = signal_units(controller) or ("(baseline: none)", "", "")
+        return tuple(
+            U.Series(label=f"{prefix} {units[i]}", stroke=AXIS_COLORS[i], width=1.5)
+            for i in range(3)
+        )
+
+    def set_controller(self, controller: str) -> None:
+        """Relabel the sigma_hat and u series for the controller's L1 axes (rarely: the
+        browser rebuilds a chart whose options change)."""
+        if controller == self.controller:
+            return
+        self.controller = controller
+        t = U.Series(label="t - now [s]")
+        self.sigma.handle.series = (t, *self._signal_series("sigma_hat", controller))
+        self.u.handle.series = (t, *self._signal_series("u", controller))
+
+    def update(self, grid: np.ndarray, values: np.ndarray, controller: str) -> None:
+        """Push a new window (``values`` in :data:`~lab.app.session.COLUMNS` order)."""
+        self.set_controller(controller)
+        col = {name: values[:, i] for i, name in enumerate(COLUMNS)}
+        for a, name in enumerate("xyz"):
+            cols = [col[name], col[f"{name}_des"]]
+            self.positions[a].push(grid, cols)
+        self.sigma.push(grid, [col[f"sigma_hat_{i}"] for i in (1, 2, 3)])
+        self.u.push(grid, [col[f"u_{i}"] for i in (1, 2, 3)])
+        f = [col[f"F{i}"] for i in (1, 2, 3, 4)]
+        n = len(grid)
+        self.forces.push(grid, [*f, np.full(n, self.F_min), np.full(n, self.F_max)])

@@ -1,0 +1,689 @@
+"""One browser's flight: the vehicle, its controller, play state, ghosts and live changes.
+
+A :class:`FlightSession` owns a :class:`~lab.sim.flight.Flight` flown in real time
+(``keep_logs=False``), the settings the GUI edits (bare vehicle, payloads, controller, L1
+tuning per architecture, reference preset, speed) and a constant-length history for the
+live plots. During a compare-lesson it also flies the other controllers as ghosts, in step
+with the vehicle. Every change goes through the core, which validates it first: a
+:class:`~lab.model.errors.ParameterError` leaves the session and its flights as they were.
+
+The session knows nothing about viser. All methods take :attr:`FlightSession.lock`, so the
+GUI callbacks (viser's thread pool) and the display thread can use one session safely
+(viser-notes P16).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from lab.app.history import History
+from lab.app.lesson_flights import (
+    compare_notes,
+    compare_scenarios,
+    compare_table,
+    main_variant,
+    tables_markdown,
+)
+from lab.app.references import REFERENCE_KINDS, make_reference
+from lab.app.vehicle import make_payload, swap_base
+from lab.control.architectures import ARCHITECTURES, L1Config
+from lab.lessons.lesson_file import Lesson
+from lab.model.errors import ParameterError
+from lab.model.mass_properties import MassProperties, RigidPayload
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.events import Attach
+from lab.sim.flight import Flight
+from lab.sim.kernel import STOP_REASONS
+from lab.sim.reference import Hold
+from lab.sim.result import Result, signal_names
+from lab.sim.scenario import Scenario
+
+#: the controllers the GUI offers (lab.sim.scenario.CONTROLLERS without the test stacks)
+LIVE_CONTROLLERS = ("baseline", "l1_velocity", "l1_position", "l1_attitude")
+#: simulation speeds offered (simulated seconds per wall-clock second)
+SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: length of a live flight before it restarts [s]
+LIVE_DURATION = 3600.0
+#: time span of the live plots [s] (simulated time)
+PLOT_SPAN = 10.0
+#: samples kept for the plots: 12 s at the 200 Hz log rate
+HISTORY_CAPACITY = 2400
+#: largest wall-clock stretch flown in one tick [s]: after a stall time slows down instead
+#: of jumping ahead
+MAX_CATCH_UP = 0.1
+#: how long a crashed flight shows why before it restarts [s]
+RESTART_DELAY = 2.0
+#: ghost positions kept for their trails (one per display tick)
+GHOST_TRAIL = 300
+#: pause between two replayed flights [s] (simulated)
+REPLAY_GAP = 1.0
+
+#: columns of the history: position, reference, sigma_hat, u (per axis), rotor forces
+COLUMNS = (
+    "x", "y", "z", "x_des", "y_des", "z_des",
+    "sigma_hat_1", "sigma_hat_2", "sigma_hat_3", "u_1", "u_2", "u_3",
+    "F1", "F2", "F3", "F4",
+)  # fmt: skip
+
+
+def live_scenario(controller: str = "l1_velocity") -> Scenario:
+    """The free flight every browser starts with: hover at (0, 0, 1) m for an hour."""
+    return Scenario(
+        name="live",
+        controller=controller,
+        reference=Hold((0.0, 0.0, 1.0)),
+        duration=LIVE_DURATION,
+        description="Free flight: hover at 1 m; change the vehicle, the controller, the tuning.",
+    )
+
+
+def architecture_of(controller: str) -> str | None:
+    """The L1 architecture of a controller name, or None for the baseline."""
+    return controller[3:] if controller.startswith("l1_") else None
+
+
+@dataclass
+class LessonRun:
+    """A compare-lesson being flown in the browser.
+
+    Attributes:
+        lesson: the lesson.
+        quick: shortened flights (the lesson's ``quick_duration``).
+        flights: all flights by controller, the vehicle's included, in the lesson's order.
+        main: the controller drawn as the vehicle.
+        done: every flight has ended.
+        results: the results table and notes (Markdown), once done.
+    """
+
+    lesson: Lesson
+    quick: bool
+    flights: dict[str, Flight]
+    main: str
+    done: bool = False
+    results: str = ""
+
+    @property
+    def duration(self) -> float:
+        """Length of the lesson's flights [s]."""
+        return self.flights[self.main].scenario.duration
+
+
+@dataclass(frozen=True)
+class DrawnPayload:
+    """A rigid payload to draw: where it sits on the airframe and how big it looks."""
+
+    name: str
+    payload: RigidPayload
+
+
+@dataclass(frozen=True)
+class GhostState:
+    """Pose of a ghost vehicle now: position [m] (inertial), Euler angles [rad]."""
+
+    controller: str
+    position: np.ndarray
+    euler: np.ndarray
+    running: bool
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What a view needs to draw one frame, copied under the session lock.
+
+    Attributes:
+        t: simulated time [s].
+        x: truth state (18): position_I, Euler, velocity_B, omega_B, bob position, velocity.
+        forces: actual rotor forces F_1..F_4 [N].
+        reference: r_des now [m] (inertial).
+        controller: the vehicle's controller.
+        truth: true mass properties now (payloads included).
+        payloads: rigid payloads attached now.
+        pendulum: the hanging payload now, if any.
+        ghosts: the compared controllers' vehicles.
+        version: changes when the truth, payloads, controller or ghosts change.
+        status: the status line (Markdown).
+        playing: whether time runs.
+        lesson_progress: 0..1 through a compare-lesson, or None.
+    """
+
+    t: float
+    x: np.ndarray
+    forces: np.ndarray
+    reference: np.ndarray
+    controller: str
+    truth: MassProperties
+    payloads: tuple[DrawnPayload, ...]
+    pendulum: SuspendedPayload | None
+    ghosts: tuple[GhostState, ...]
+    version: int
+    status: str
+    playing: bool
+    lesson_progress: float | None = None
+
+
+class FlightSession:
+    """The flight of one browser (or, in presenter mode, of everyone).
+
+    Args:
+        scenario: the free flight to start with (default :func:`live_scenario`).
+        name: a label for messages.
+    """
+
+    def __init__(self, scenario: Scenario | None = None, name: str = "flight") -> None:
+        self.lock = threading.RLock()
+        self.name = name
+        self.free_scenario = scenario if scenario is not None else live_scenario()
+        self.airframe = self.free_scenario.airframe
+        #: the bare true vehicle (no payload) the GUI edits
+        self.base: MassProperties = self.free_scenario.truth
+        #: rigid payloads attached from the GUI, by name
+        self.rigid: dict[str, RigidPayload] = {}
+        self.pendulum: SuspendedPayload | None = None
+        self.controller = self.free_scenario.controller
+        self.l1_configs = {arch: L1Config(arch) for arch in ARCHITECTURES}
+        self.reference_kind = "hover"
+        self.hover = (0.0, 0.0, 1.0)
+        self.step = (1.0, 0.0, 0.0)
+        self.playing = True
+        self.speed = 1.0
+        self.lesson: LessonRun | None = None
+        self.ghosts: dict[str, Flight] = {}
+        #: recorded flights replayed one after another as a ghost (a headless lesson's)
+        self.replays: list[tuple[str, Result]] = []
+        self.replay_index = 0
+        self._replay_t = 0.0
+        self.flight = Flight(self._free(), keep_logs=False)
+        self.history = History(len(COLUMNS), HISTORY_CAPACITY)
+        self.ghost_trails: dict[str, History] = {}
+        #: bumped when what is drawn changes (truth, payloads, controller, ghosts)
+        self.version = 0
+        #: bumped when a setting the GUI shows changes; ``settings_source`` says who did it
+        self.settings_epoch = 0
+        self.settings_source: object = None
+        self.resets = 0
+        self.last_stop_reason: str | None = None
+        self._stopped_since: float | None = None
+        self._debt = 0.0
+        self._wall = 0.0
+        self._plot_cache: tuple[int, tuple[np.ndarray, np.ndarray]] | None = None
+        self._refill()
+
+    # ------------------------------------------------------------------ helpers
+    def _free(self) -> Scenario:
+        sc = self.free_scenario
+        arch = architecture_of(self.controller)
+        return dataclasses.replace(
+            sc,
+            truth_mass=self.base,
+            controller=self.controller,
+            l1=self.l1_configs[arch] if arch else None,
+            reference=make_reference(self.reference_kind, self.hover, self.step, 0.0),
+            events=(),
+        )
+
+    def _flights(self) -> list[Flight]:
+        return [self.flight, *self.ghosts.values()]
+
+    def _changed(self, source: object = None, settings: bool = True) -> None:
+        self.version += 1
+        if settings:
+            self.settings_epoch += 1
+            self.settings_source = source
+
+    def _row_now(self) -> np.ndarray:
+        f = self.flight
+        ref = f.scenario.reference.sample(np.array([f.t]))[0]
+        row = np.zeros(len(COLUMNS))
+        row[0:3] = f.x[:3]
+        row[3:6] = ref[:3]
+        row[12:16] = f.F_act
+        return row
+
+    def _refill(self) -> None:
+        self.history.fill(self.flight.t, self._row_now(), PLOT_SPAN * 1.2)
+        self.ghost_trails = {}
+        for name, g in self.ghosts.items():
+            h = History(3, GHOST_TRAIL)
+            h.fill(g.t, g.x[:3], PLOT_SPAN)
+            self.ghost_trails[name] = h
+        self._plot_cache = None
+
+    def _record(self) -> None:
+        f = self.flight
+        logs = getattr(f, "last_logs", None)
+        if logs is None or len(logs[0]) == 0:
+            return
+        t, x, _meas, ref, _cmd, forces, signals = logs
+        rows = np.zeros((len(t), len(COLUMNS)))
+        rows[:, 0:3] = x[:, :3]
+        rows[:, 3:6] = ref[:, :3]
+        names = signal_names(f.scenario.controller)
+        if names and names[0].startswith("sigma_hat_"):
+            rows[:, 6:9] = signals[:, 0:3]
+            rows[:, 9:12] = signals[:, 3:6]
+        rows[:, 12:16] = forces
+        self.history.extend(t, rows)
+        for name, g in self.ghosts.items():
+            self.ghost_trails[name].extend(np.array([g.t]), g.x[None, :3])
+        self._plot_cache = None
+
+    # ------------------------------------------------------------------ time
+    def advance(self, wall_dt: float, now: float) -> float:
+        """Fly ``wall_dt`` wall-clock seconds times the speed if playing; return sim s flown.
+
+        Also restarts a crashed free flight after :data:`RESTART_DELAY` and scores a
+        compare-lesson when all its flights have ended.
+        """
+        with self.lock:
+            f = self.flight
+            flown = 0.0
+            flights = self._flights()
+            if self.playing and any(g.running for g in flights):
+                self._debt = min(self._debt + wall_dt * self.speed, MAX_CATCH_UP * self.speed)
+                steps = int(self._debt / f.dt)
+                if steps > 0:
+                    for g in flights:
+                        g.advance(steps * f.dt)
+                    flown = steps * f.dt
+                    self._debt -= flown
+                    self._record()
+            if self.replays and self.playing:
+                self._advance_replay(wall_dt * self.speed)
+            if self.lesson is not None:
+                if not self.lesson.done and not any(g.running for g in flights):
+                    self._finish_lesson()
+            elif not f.running:
+                if self._stopped_since is None:
+                    self._stopped_since = now
+                    self.last_stop_reason = STOP_REASONS.get(f.stop_code, "stopped")
+                elif now - self._stopped_since >= RESTART_DELAY:
+                    self._reset_locked()
+            return flown
+
+    def play(self) -> None:
+        """Let simulated time run."""
+        with self.lock:
+            self.playing = True
+            self._debt = 0.0
+            self._changed()
+
+    def pause(self) -> None:
+        """Freeze simulated time."""
+        with self.lock:
+            self.playing = False
+            self._debt = 0.0
+            self._changed()
+
+    def set_speed(self, speed: float, source: object = None) -> None:
+        """Simulated seconds per wall-clock second, one of :data:`SPEEDS`."""
+        if speed not in SPEEDS:
+            raise ParameterError("speed", speed, f"choose one of {list(SPEEDS)}")
+        with self.lock:
+            self.speed = float(speed)
+            self._changed(source)
+
+    def reset(self) -> None:
+        """Back to t = 0: the free flight with the current settings, or the lesson again."""
+        with self.lock:
+            if self.lesson is not None:
+                self.start_lesson(self.lesson.lesson, self.lesson.quick)
+            else:
+                self._reset_locked()
+
+    def _reset_locked(self) -> None:
+        flight = Flight(self._free(), keep_logs=False)
+        for p in self.rigid.values():
+            flight.attach(p, check_hover=False)
+        if self.pendulum is not None:
+            flight.hang(self.pendulum, check_hover=False)
+        self.flight = flight
+        self.ghosts = {}
+        self._debt = 0.0
+        self._stopped_since = None
+        self.resets += 1
+        self._refill()
+        self._changed()
+
+    # ------------------------------------------------------------------ vehicle
+    def set_base(self, new_base: MassProperties, source: object = None) -> None:
+        """Replace the bare true vehicle (payloads kept) in every flight of the session.
+
+        Raises:
+            ParameterError: the rotors cannot hold the new vehicle (nothing changes).
+        """
+        with self.lock:
+            flights = self._flights()
+            truths = [swap_base(g.truth_now(), self.base, new_base) for g in flights]
+            self.flight.set_truth_mass(truths[0])  # validates (hover) first
+            for g, truth in zip(flights[1:], truths[1:], strict=True):
+                g.set_truth_mass(truth, check_hover=False)
+            self.base = new_base
+            self._changed(source)
+
+    def attach(
+        self,
+        kind: str,
+        mass: float,
+        position: Sequence[float],
+        size: Sequence[float] = (0.0, 0.0, 0.0),
+        length: float = 0.0,
+        source: object = None,
+    ) -> str:
+        """Attach a payload of ``kind`` now (rigidly, or on its string); return its name.
+
+        Raises:
+            ParameterError: an impossible payload, or one the rotors cannot carry.
+        """
+        with self.lock:
+            taken = set(self.flight.payloads)
+            name, i = kind.replace(" ", "-"), 1
+            while name in taken:
+                i += 1
+                name = f"{kind.replace(' ', '-')}-{i}"
+            payload = make_payload(kind, name, mass, position, size, length)
+            if isinstance(payload, SuspendedPayload):
+                self.flight.hang(payload)
+                for g in self.ghosts.values():
+                    g.hang(payload, check_hover=False)
+                self.pendulum = payload
+            else:
+                self.flight.attach(payload)
+                for g in self.ghosts.values():
+                    g.attach(payload, check_hover=False)
+                self.rigid[name] = payload
+            self._changed(source)
+            return name
+
+    def detach(self, name: str, source: object = None) -> None:
+        """Drop the payload ``name`` now (from every flight of the session)."""
+        with self.lock:
+            self.flight.detach(name)
+            for g in self.ghosts.values():
+                if name in g.payloads:
+                    g.detach(name)
+            self.rigid.pop(name, None)
+            if self.pendulum is not None and self.pendulum.name == name:
+                self.pendulum = None
+            self._changed(source)
+
+    def push(self, force_I: Sequence[float], duration: float) -> None:
+        """Push every flight with ``force_I`` [N] (inertial) for ``duration`` [s]."""
+        with self.lock:
+            f = np.asarray(force_I, dtype=float)
+            self.flight.push(f, None, duration)  # validates
+            for g in self.ghosts.values():
+                g.push(f, None, duration)
+
+    def payload_list(self) -> tuple[DrawnPayload, ...]:
+        """The rigid payloads attached to the vehicle now."""
+        with self.lock:
+            known = {
+                e.payload.name: e.payload
+                for e in self.flight.scenario.events
+                if isinstance(e, Attach)
+            }
+            known.update(self.rigid)
+            pend = self.flight.pendulum_now()
+            return tuple(
+                DrawnPayload(n, known[n])
+                for n in self.flight.payloads
+                if n in known and (pend is None or n != pend.name)
+            )
+
+    # ------------------------------------------------------------------ control
+    def set_controller(self, controller: str, source: object = None) -> None:
+        """Switch the vehicle's controller now (it starts from a clean state)."""
+        if controller not in LIVE_CONTROLLERS:
+            raise ParameterError("controller", controller, f"choose one of {LIVE_CONTROLLERS}")
+        with self.lock:
+            arch = architecture_of(controller)
+            config = self.l1_configs[arch] if arch else None
+            if config is not None:
+                config.pack(self.flight.outer_period * self.flight.dt)  # validate first
+            self.flight.set_controller(controller, config)
+            self.controller = controller
+            self._changed(source)
+
+    def tune(
+        self,
+        architecture: str,
+        axes: Sequence[int],
+        source: object = None,
+        K: float | None = None,
+        **changes: object,
+    ) -> L1Config:
+        """Change the L1 tuning of ``architecture`` on ``axes`` (0, 1, 2); live if flying it.
+
+        Args:
+            architecture: "velocity", "position" or "attitude".
+            axes: the axes to change.
+            source: who asked (for the GUI sync).
+            K: outer proportional gain of the axes [1/s] (velocity architecture).
+            **changes: fields of :class:`~lab.control.l1.L1AxisParams` (omega_c, m, Gamma,
+                sigma_max, epsilon, law, filter_order).
+
+        Raises:
+            ParameterError: an impossible tuning (nothing changes).
+        """
+        with self.lock:
+            cfg = self.l1_configs[architecture]
+            new_axes = list(cfg.axes)  # type: ignore[arg-type]
+            gains = list(cfg.K)
+            for a in axes:
+                new_axes[a] = dataclasses.replace(new_axes[a], **changes)
+                if K is not None:
+                    gains[a] = K
+            new = dataclasses.replace(cfg, axes=tuple(new_axes), K=tuple(gains))
+            new.pack(self.flight.outer_period * self.flight.dt)  # validates Gamma vs rate
+            if architecture_of(self.flight.scenario.controller) == architecture:
+                self.flight.set_l1(new)
+            self.l1_configs[architecture] = new
+            self._changed(source)
+            return new
+
+    def default_tuning(self, architecture: str, source: object = None) -> None:
+        """Back to the thesis's tuned values of ``architecture``."""
+        with self.lock:
+            new = L1Config(architecture)
+            if architecture_of(self.flight.scenario.controller) == architecture:
+                self.flight.set_l1(new)
+            self.l1_configs[architecture] = new
+            self._changed(source)
+
+    def set_reference(
+        self,
+        kind: str,
+        hover: Sequence[float],
+        step: Sequence[float],
+        source: object = None,
+    ) -> None:
+        """Fly a reference preset (:data:`~lab.app.references.REFERENCE_KINDS`) from now on."""
+        if kind not in REFERENCE_KINDS:
+            raise ParameterError("reference", kind, f"choose one of {list(REFERENCE_KINDS)}")
+        with self.lock:
+            ref = make_reference(kind, hover, step, self.flight.t)
+            for g in self._flights():
+                g.set_reference(ref)
+            self.reference_kind = kind
+            self.hover = tuple(float(v) for v in hover)  # type: ignore[assignment]
+            self.step = tuple(float(v) for v in step)  # type: ignore[assignment]
+            self._changed(source)
+
+    # ------------------------------------------------------------------ lessons
+    def start_lesson(self, lesson: Lesson, quick: bool = False) -> None:
+        """Fly a compare-lesson: its controllers side by side, from t = 0.
+
+        Raises:
+            ParameterError: the lesson's scenario is impossible (nothing changes).
+        """
+        with self.lock:
+            scs = compare_scenarios(lesson, quick)
+            variants = list(scs)
+            flights = {v: Flight(sc, keep_logs=True) for v, sc in scs.items()}
+            main = main_variant(variants)
+            self.lesson = LessonRun(lesson, quick, flights, main)
+            self.flight = flights[main]
+            self.ghosts = {v: f for v, f in flights.items() if v != main}
+            self.base = flights[main].scenario.truth
+            self.rigid = {}
+            self.pendulum = None
+            self.controller = main
+            self.l1_configs = {arch: L1Config(arch) for arch in ARCHITECTURES}
+            self.playing = True
+            self._debt = 0.0
+            self._stopped_since = None
+            self._refill()
+            self._changed()
+
+    def end_lesson(self) -> None:
+        """Back to the free flight (the lesson's vehicle and controller are kept)."""
+        with self.lock:
+            self.lesson = None
+            self.ghosts = {}
+            self.rigid = {}
+            self.pendulum = None
+            if self.controller not in LIVE_CONTROLLERS:
+                self.controller = "l1_velocity"
+            self.playing = True
+            self._reset_locked()
+
+    def _finish_lesson(self) -> None:
+        run = self.lesson
+        assert run is not None
+        table = compare_table(run.lesson, run.flights, run.quick)
+        notes = compare_notes(run.lesson, run.flights, run.quick)
+        run.results = tables_markdown([table], notes)
+        run.done = True
+        self.playing = False
+        self._changed()
+
+    # ------------------------------------------------------------------ replays
+    def start_replay(self, flights: dict[str, Result]) -> None:
+        """Replay recorded flights one after another as a ghost beside the vehicle."""
+        with self.lock:
+            self.replays = [(n, r) for n, r in flights.items() if len(r.t) > 1]
+            self.replay_index = 0
+            self._replay_t = 0.0
+            self._changed()
+
+    def stop_replay(self) -> None:
+        """Stop replaying."""
+        with self.lock:
+            self.replays = []
+            self._changed()
+
+    def _advance_replay(self, dt: float) -> None:
+        self._replay_t += dt
+        res = self.replays[self.replay_index][1]
+        if self._replay_t > res.t[-1] + REPLAY_GAP:
+            self._replay_t = 0.0
+            self.replay_index += 1
+            if self.replay_index >= len(self.replays):
+                self.replays = []
+            self.version += 1
+
+    def _replay_ghost(self) -> GhostState | None:
+        if not self.replays:
+            return None
+        name, res = self.replays[self.replay_index]
+        t = min(self._replay_t, float(res.t[-1]))
+        pos = np.array([np.interp(t, res.t, res.x[:, a]) for a in range(3)])
+        euler = np.array([np.interp(t, res.t, res.x[:, a]) for a in range(3, 6)])
+        return GhostState(name, pos, euler, True)
+
+    def replay_text(self) -> str:
+        """Which recorded flight is replayed, or ""."""
+        with self.lock:
+            if not self.replays:
+                return ""
+            name, res = self.replays[self.replay_index]
+            return (
+                f"replaying **{name}** ({self.replay_index + 1} of {len(self.replays)}), "
+                f"t = {min(self._replay_t, float(res.t[-1])):.1f} of {res.t[-1]:.1f} s"
+            )
+
+    # ------------------------------------------------------------------ reading
+    def snapshot(self) -> Snapshot:
+        """The state to draw now (copied)."""
+        with self.lock:
+            f = self.flight
+            ref = f.scenario.reference.sample(np.array([f.t]))[0]
+            ghosts = tuple(
+                GhostState(name, g.x[:3].copy(), g.x[3:6].copy(), g.running)
+                for name, g in self.ghosts.items()
+            )
+            replay = self._replay_ghost()
+            if replay is not None:
+                ghosts += (replay,)
+            progress = None
+            if self.lesson is not None:
+                progress = min(1.0, f.t / self.lesson.duration)
+            return Snapshot(
+                t=f.t,
+                x=f.x.copy(),
+                forces=f.F_act.copy(),
+                reference=ref[:3].copy(),
+                controller=f.scenario.controller,
+                truth=f.truth_now(),
+                payloads=self.payload_list(),
+                pendulum=f.pendulum_now(),
+                ghosts=ghosts,
+                version=self.version,
+                status=self.status_text(),
+                playing=self.playing,
+                lesson_progress=progress,
+            )
+
+    def plot_window(self, frame: int, points: int) -> tuple[np.ndarray, np.ndarray]:
+        """The last :data:`PLOT_SPAN` s of history on ``points`` times (cached per frame)."""
+        with self.lock:
+            if self._plot_cache is not None and self._plot_cache[0] == frame:
+                return self._plot_cache[1]
+            data = self.history.window(PLOT_SPAN, points)
+            self._plot_cache = (frame, data)
+            return data
+
+    def trails(self, points: int) -> dict[str, np.ndarray]:
+        """Flown and reference trails (and each ghost's) over the plot span, (points, 3) [m]."""
+        with self.lock:
+            _, values = self.history.window(PLOT_SPAN, points)
+            out = {"flown": values[:, 0:3].copy(), "reference": values[:, 3:6].copy()}
+            for name, h in self.ghost_trails.items():
+                data = h.ordered()
+                idx = np.linspace(0, len(data) - 1, points).round().astype(int)
+                out[name] = data[idx, 1:4]
+            if self.replays:
+                name, res = self.replays[self.replay_index]
+                t = np.linspace(0.0, min(self._replay_t, float(res.t[-1])), points)
+                out[name] = np.stack([np.interp(t, res.t, res.x[:, a]) for a in range(3)], axis=1)
+            return out
+
+    def status_text(self) -> str:
+        """The status line (Markdown): time, play state, controller, truth, lesson."""
+        with self.lock:
+            f = self.flight
+            if f.running:
+                state = f"flying x{self.speed:g}" if self.playing else "paused"
+            elif self.lesson is not None:
+                state = "lesson finished" if self.lesson.done else "this flight ended"
+            else:
+                reason = STOP_REASONS.get(f.stop_code, "stopped")
+                state = f"stopped: {reason}. Restarting..."
+            truth = f.truth_now()
+            payloads = ", ".join(f.payloads) or "none"
+            text = (
+                f"t = {f.t:6.1f} s - **{state}** - {f.scenario.controller}\n\n"
+                f"truth: m = {truth.m:.3f} kg, payloads: {payloads}"
+            )
+            if self.lesson is not None:
+                text += f"\n\nlesson: {self.lesson.lesson.title}"
+            if self.replays:
+                text += "\n\n" + self.replay_text()
+            elif self.last_stop_reason is not None and f.running:
+                text += f"\n\nlast flight: {self.last_stop_reason}"
+            return text
