@@ -201,7 +201,10 @@ class LabApp:
             view.close()
         if presenter_left:
             self._set_presenter(None)
-        self.jobs.submit(_release_memory)
+        try:
+            self.jobs.submit(_release_memory)
+        except RuntimeError:  # the lab is stopping: its job pool is already shut down
+            pass
 
     def present(self, view: ClientView, on: bool) -> None:
         """Start ("present my flight to everyone") or stop presenter mode from a browser."""
