@@ -61,7 +61,9 @@ async def scenario(lab: LabProcess) -> dict[str, object]:
         # one browser changes its vehicle's mass; it must see it, the others must not
         i = k % N
         k += 1
-        new = round(0.40 + 0.005 * (k % 10), 3)
+        new = round(0.40 + 0.001 * (k % 97), 3)  # never the value this browser shows now
+        if status_mass(browsers[i]) == new:
+            new = round(new + 0.002, 3)
         others = {j: status_mass(browsers[j]) for j in range(N) if j != i}
         sent = time.monotonic()
         await browsers[i].set_value(MASS, new)
