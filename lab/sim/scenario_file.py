@@ -180,6 +180,25 @@ def _mass_from(
         ) from None
 
 
+def _timed_points(
+    r: _Reader, items: object, key: str, may_be_empty: bool
+) -> tuple[list[float], list[tuple[float, ...]]]:
+    """A list of ``{t = ..., position = [...]}`` tables: their times and positions."""
+    if not isinstance(items, list) or (not items and not may_be_empty):
+        raise r.error(key, items, "must be a list of {t = ..., position = [...]}")
+    times, points = [], []
+    for i, item in enumerate(items):
+        name = f"{key}[{i}]"
+        if not isinstance(item, dict):
+            raise r.error(name, item, "must be {t = ..., position = [...]}")
+        r.check_keys(item, {"t", "position"}, name)
+        times.append(r.number(item, "t", name))
+        if "position" not in item:
+            raise r.error(name, item, "missing key 'position'")
+        points.append(r.vector(item, "position", name))
+    return times, points
+
+
 def _reference(r: _Reader, table: dict[str, Any]) -> Reference:
     if not table:
         return Hold()
@@ -202,38 +221,10 @@ def _reference(r: _Reader, table: dict[str, Any]) -> Reference:
             return Hold(pos, psi)
         if kind == "steps":
             start = r.vector(table, "start", "reference") if "start" in table else (0.0, 0.0, 1.0)
-            steps = table.get("steps", [])
-            if not isinstance(steps, list):
-                raise r.error(
-                    "reference.steps", steps, "must be a list of {t = ..., position = [...]}"
-                )
-            times, points = [], []
-            for i, s in enumerate(steps):
-                name = f"reference.steps[{i}]"
-                if not isinstance(s, dict):
-                    raise r.error(name, s, "must be {t = ..., position = [...]}")
-                r.check_keys(s, {"t", "position"}, name)
-                times.append(r.number(s, "t", name))
-                if "position" not in s:
-                    raise r.error(name, s, "missing key 'position'")
-                points.append(r.vector(s, "position", name))
+            times, points = _timed_points(r, table.get("steps", []), "reference.steps", True)
             return Steps(start, tuple(times), tuple(points), psi)
         if kind in ("waypoints", "path"):
-            pts = table.get("points")
-            if not isinstance(pts, list) or not pts:
-                raise r.error(
-                    "reference.points", pts, "must be a list of {t = ..., position = [...]}"
-                )
-            times, points = [], []
-            for i, s in enumerate(pts):
-                name = f"reference.points[{i}]"
-                if not isinstance(s, dict):
-                    raise r.error(name, s, "must be {t = ..., position = [...]}")
-                r.check_keys(s, {"t", "position"}, name)
-                times.append(r.number(s, "t", name))
-                if "position" not in s:
-                    raise r.error(name, s, "missing key 'position'")
-                points.append(r.vector(s, "position", name))
+            times, points = _timed_points(r, table.get("points"), "reference.points", False)
             cls = Waypoints if kind == "waypoints" else PathRef
             return cls(tuple(times), tuple(points), psi)
     except ParameterError as exc:
