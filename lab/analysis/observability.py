@@ -37,8 +37,7 @@ the same scaled coordinates, each named entry by entry.
 from __future__ import annotations
 
 import functools
-import itertools
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,7 +50,9 @@ from lab.analysis.observability_symbolic import (
     STATE_NAMES,
     augmented_state,
     build_model,
+    lie_words,
     mass_matrix_numeric,
+    word_label,
 )
 from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
@@ -357,22 +358,6 @@ def augmented_jacobians(
 
 
 # ------------------------------------------------------------------ the matrix
-def _words(order: int, fields: Sequence[int], scheme: str) -> list[tuple[int, ...]]:
-    if scheme == "thesis":
-        return [(j,) * order for j in fields]
-    if scheme == "mixed":
-        return list(itertools.product(fields, repeat=order))
-    raise ParameterError("scheme", scheme, "choose 'thesis' (Appendix A) or 'mixed'")
-
-
-def _label(word: tuple[int, ...], output: str) -> str:
-    if not word:
-        return output
-    if len(set(word)) == 1:
-        return f"L_f{word[0]}^{len(word)} {output}"
-    return " ".join(f"L_f{j}" for j in reversed(word)) + f" {output}"
-
-
 def observability_matrix(
     x_aug: np.ndarray,
     arm_length: float,
@@ -419,9 +404,9 @@ def observability_matrix(
         for i in out_idx:
             for j in fields:
                 rows.append(Jac[j, i])
-                labels.append(_label((j,), STATE_NAMES[i]))
+                labels.append(word_label((j,), STATE_NAMES[i]))
     if order >= 2:
-        words = _words(2, fields, scheme)
+        words = lie_words(2, fields, scheme)
         directional: dict[int, np.ndarray] = {}
         for k in sorted({w[1] for w in words}):
             fk = np.zeros(N_AUG)
@@ -433,7 +418,7 @@ def observability_matrix(
             for j, k in words:
                 row = directional[k][j, i] + Jac[j, i, :12] @ Jac[k]
                 rows.append(row)
-                labels.append(_label((j, k), STATE_NAMES[i]))
+                labels.append(word_label((j, k), STATE_NAMES[i]))
     O = np.array(rows)
     keep = np.any(O != 0.0, axis=1)
     return O[keep], tuple(lb for lb, kp in zip(labels, keep, strict=True) if kp)

@@ -316,7 +316,11 @@ class SymbolicObservabilityMatrix:
     orders: tuple[int, ...]
 
 
-def _words(order: int, fields: Sequence[int], scheme: str) -> list[tuple[int, ...]]:
+def lie_words(order: int, fields: Sequence[int], scheme: str) -> list[tuple[int, ...]]:
+    """The sequences of input fields whose Lie derivatives of order ``order`` are taken.
+
+    ``"thesis"`` (Appendix A): each field alone, repeated; ``"mixed"``: every sequence.
+    """
     if scheme == "thesis":
         return [(j,) * order for j in fields]
     if scheme == "mixed":
@@ -324,7 +328,8 @@ def _words(order: int, fields: Sequence[int], scheme: str) -> list[tuple[int, ..
     raise ParameterError("scheme", scheme, "choose 'thesis' (Appendix A) or 'mixed'")
 
 
-def _label(word: tuple[int, ...], output: str) -> str:
+def word_label(word: tuple[int, ...], output: str) -> str:
+    """A readable name of one Lie derivative, e.g. ``L_f1 L_f0 x``."""
     if not word:
         return output
     if len(set(word)) == 1:
@@ -366,12 +371,12 @@ def observability_matrix_symbolic(
     wanted = range(order + 1) if orders is None else orders
     for k in wanted:
         for i in out_idx:
-            for word in [()] if k == 0 else _words(k, fields, scheme):
+            for word in [()] if k == 0 else lie_words(k, fields, scheme):
                 row = _lie_gradient(model, i, word)[1]
                 if all(e == 0 for e in row):
                     continue
                 rows.append(row)
-                labels.append(_label(word, STATE_NAMES[i]))
+                labels.append(word_label(word, STATE_NAMES[i]))
                 row_orders.append(k)
     matrix = sp.Matrix(rows) if rows else sp.zeros(0, len(model.x_aug))
     return SymbolicObservabilityMatrix(matrix, tuple(labels), tuple(row_orders))
