@@ -42,10 +42,6 @@ class History:
         self._data[idx, 1:] = rows
         self._head = int((self._head + n) % self.capacity)
 
-    def ordered(self) -> np.ndarray:
-        """All samples, oldest first, shape (capacity, 1 + n_columns)."""
-        return np.roll(self._data, -self._head, axis=0)
-
     @property
     def latest(self) -> np.ndarray:
         """The newest sample (time first)."""
@@ -58,11 +54,22 @@ class History:
             ``(grid, values)``: grid (points,) from -span to 0 [s]; values (points, n_columns),
             linearly interpolated (held before the oldest sample).
         """
-        data = self.ordered()
-        t = data[:, 0]
+        head, cap = self._head, self.capacity
+        t = np.concatenate((self._data[head:, 0], self._data[:head, 0]))  # oldest first
         grid = np.linspace(-span, 0.0, points)
         at = t[-1] + grid
-        values = np.empty((points, self.n_columns))
-        for c in range(self.n_columns):
-            values[:, c] = np.interp(at, t, data[:, 1 + c])
-        return grid, values
+        # bracketing samples k-1, k of every grid time (in time order), then linear weights
+        k = np.clip(np.searchsorted(t, at, side="right"), 1, cap - 1)
+        t0, t1 = t[k - 1], t[k]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            w = np.where(t1 > t0, (at - t0) / (t1 - t0), 1.0)
+        w = np.clip(w, 0.0, 1.0)[:, None]
+        rows0 = self._data[(k - 1 + head) % cap, 1:]
+        rows1 = self._data[(k + head) % cap, 1:]
+        return grid, rows0 + w * (rows1 - rows0)
+
+    def sample(self, points: int) -> np.ndarray:
+        """``points`` samples spread evenly over the buffer, oldest first (no interpolation),
+        shape (points, 1 + n_columns)."""
+        idx = np.linspace(0, self.capacity - 1, points).round().astype(int)
+        return self._data[(idx + self._head) % self.capacity]

@@ -5,8 +5,10 @@
 scene and panels), and runs one display thread for all of them. Each tick (20 Hz) the
 thread advances every shown session by the wall-clock time elapsed (times its speed) and
 redraws every browser; plots, trails and text are redrawn every ``PLOT_EVERY`` ticks
-(10 Hz). In presenter mode (``LabApp(presenter=True)``, or the "Present my flight" button)
-every browser shows, and controls, one shared flight. A browser that disconnects takes its
+(10 Hz), the browsers taking turns so that the ticks cost alike. A change a browser makes is
+drawn in that browser at once, not at the next tick. In presenter mode
+(``LabApp(presenter=True)``, or the "Present my flight" button) every browser shows, and
+controls, one shared flight. A browser that disconnects takes its
 session with it; a reload is a new browser with a fresh flight.
 
 Run it with :func:`serve` (``l1lab serve``), or in Python::
@@ -265,8 +267,9 @@ class LabApp:
                     sessions[id(self.shared)] = self.shared
             for s in sessions.values():
                 s.advance(elapsed, now)
-            plot = self.frames % PLOT_EVERY == 0
             for view in views:
+                # browsers take turns at the slower redraw, so that no tick carries them all
+                plot = (self.frames + view.client.client_id) % PLOT_EVERY == 0
                 try:
                     view.refresh(self.frames, plot)
                 except Exception:

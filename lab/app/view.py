@@ -89,7 +89,7 @@ class ClientView:
         self.client = client
         self._session = session
         self.closed = False
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # a change may be drawn from inside a redraw
         self._version = -1
         self._epoch = -1
         self._last_t: float | None = None
@@ -167,7 +167,20 @@ class ClientView:
             traceback.print_exc()
             self.notify(f"Error: {what}", repr(exc), "red")
             return False
+        self.show_change()
         return True
+
+    def show_change(self) -> None:
+        """Draw what an applied change altered (vehicle, payloads, status) at once, instead
+        of at the display thread's next tick, which with many browsers can be 100 ms away."""
+        with self._lock:
+            if self.closed:
+                return
+            snap = self.session.snapshot()
+            if snap.version != self._version:
+                self._version = snap.version
+                self._structure(snap)
+            self.fly.show(snap)
 
     def notify(self, title: str, body: str, color: str = "blue") -> None:
         """A notification in this browser (identical ones within 2 s are shown once)."""
