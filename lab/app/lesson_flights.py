@@ -20,6 +20,7 @@ from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import label
 from lab.model.mass_properties import MassProperties
+from lab.model.pendulum import SuspendedPayload
 from lab.sim.flight import Flight
 from lab.sim.scenario import Scenario
 
@@ -39,18 +40,32 @@ def uses_scenario(lesson: Lesson) -> bool:
     return isinstance(lesson.settings.get("scenario"), dict)
 
 
-def with_vehicle(lesson: Lesson, truth: MassProperties) -> Lesson:
-    """A copy of ``lesson`` whose ``[scenario]`` flies the vehicle ``truth`` (its payloads
-    included, as rigid mass properties) instead of the nominal airframe.
+def with_vehicle(
+    lesson: Lesson, truth: MassProperties, pendulum: SuspendedPayload | None = None
+) -> Lesson:
+    """A copy of ``lesson`` whose ``[scenario]`` flies the vehicle ``truth`` (its rigid
+    payloads included, as mass properties) instead of the nominal airframe, with
+    ``pendulum`` hung from the start if given (at rest: its swing now is not carried over).
 
     The lesson file is data: the copy only changes the ``[scenario.vehicle]`` table (mass
-    [kg], r_off [m], J about O_B [kg m^2]); the lesson's own events still happen on top.
+    [kg], r_off [m], J about O_B [kg m^2]) and adds a ``hang`` event at t = 0; the lesson's
+    own events still happen on top.
     """
     settings = copy.deepcopy(lesson.settings)
     scenario = settings.setdefault("scenario", {})
     vehicle = dict(scenario.get("vehicle", {}))
     vehicle.update(vehicle_table(truth))
     scenario["vehicle"] = vehicle
+    if pendulum is not None:
+        hang = {
+            "type": "hang",
+            "t": 0.0,
+            "name": pendulum.name,
+            "mass": float(pendulum.mass),
+            "length": float(pendulum.length),
+            "position": [float(v) for v in pendulum.attach_B],
+        }
+        scenario["events"] = [hang, *scenario.get("events", [])]
     return dataclasses.replace(lesson, settings=settings)
 
 

@@ -3,8 +3,11 @@
 A compare-lesson flies live (:meth:`~lab.app.session.FlightSession.start_lesson`): its
 controllers side by side, the vehicle and the ghosts in thesis colours, with a progress
 bar; its table appears when every flight has ended. Any other lesson runs headless in a
-worker thread (:func:`lab.lessons.runner.run_lesson`, an animated progress bar while it
-runs); its tables, notes and figures appear when it is done.
+worker thread (:func:`lab.lessons.runner.run_lesson`), its progress bar fed by the batches
+it runs (:func:`lab.sim.batch.report_progress`); its tables, notes and figures appear when
+it is done. Its recorded flights can then be replayed beside the vehicle, step by step
+(the ILC lesson's iterations, both frameworks side by side), with the value of each step
+(the error per iteration) plotted as the replay goes on.
 """
 
 from __future__ import annotations
@@ -13,13 +16,17 @@ from concurrent.futures import Executor
 
 import numpy as np
 import viser
+import viser.uplot as U
 
 from lab.app.controls import Actions, _from_browser
 from lab.app.lesson_flights import is_compare, result_markdown, uses_scenario, with_vehicle
 from lab.app.overlays import LANE_SPACING
 from lab.app.session import FlightSession, Snapshot
 from lab.lessons.lesson_file import LESSON_DIR, Lesson, load_lesson, load_lesson_by_name
+from lab.lessons.result import Replay
+from lab.lessons.style import color, label
 from lab.model.errors import ParameterError
+from lab.sim.batch import report_progress
 
 NO_LESSON = "(no lesson found)"
 
@@ -90,15 +97,25 @@ class LessonTab:
         self.run = gui.add_button("Run lesson", icon=viser.Icon.PLAYER_PLAY)
         self.end = gui.add_button("End lesson", icon=viser.Icon.PLAYER_STOP, visible=False)
         self.progress = gui.add_progress_bar(0.0, visible=False)
-        self.results = gui.add_markdown("")
+        # the replay (its chart, its stop button) above the results, so both stay in sight
         self.replay = gui.add_button(
             "Replay its flights", icon=viser.Icon.PLAYER_PLAY, visible=False
         )
+        self.replay_folder = gui.add_folder("Replay", visible=False)
+        with self.replay_folder:
+            self.stop_replay = gui.add_button(
+                "Stop replay", icon=viser.Icon.PLAYER_STOP, visible=False
+            )
+        self.results = gui.add_markdown("")
+        self._chart: viser.GuiUplotHandle | None = None
+        #: the last report of the running headless lesson: (what, done, total)
+        self.last_progress: tuple[str, int, int] | None = None
+        self._charted: tuple[int, int] = (-1, -1)
         self.figures = gui.add_folder("Lesson figures", visible=False)
         with gui.add_folder("Lesson sheet", expand_by_default=True):
             self.body = gui.add_markdown("")
         self._images: list[viser.GuiImageHandle] = []
-        self._flights: dict[str, object] = {}
+        self._playback: Replay | None = None
         self._shown: object = None
         self._busy = False
         self.show_lesson(first)
@@ -108,10 +125,15 @@ class LessonTab:
         self.end.on_click(
             lambda e: _from_browser(e) and actions.run(lambda s: s.end_lesson(), "end lesson")
         )
+        self.stop_replay.on_click(
+            lambda e: _from_browser(e) and actions.run(lambda s: s.stop_replay(), "stop replay")
+        )
         self.replay.on_click(
             lambda e: (
-                _from_browser(e) and actions.run(lambda s: s.start_replay(self._flights), "replay")
-            )  # type: ignore[arg-type]
+                _from_browser(e)
+                and self._playback is not None
+                and actions.run(lambda s: s.start_replay(self._playback), "replay")  # type: ignore[arg-type]
+            )
         )
 
     def lesson(self) -> Lesson | None:
@@ -152,11 +174,12 @@ class LessonTab:
         if self.mine.value and uses_scenario(lesson):
             s = self.actions.session
             with s.lock:
-                truth = s.flight.truth_now()
-            lesson = with_vehicle(lesson, truth)
+                truth, pendulum = s.flight.truth_now(), s.flight.pendulum_now()
+            lesson = with_vehicle(lesson, truth, pendulum)
         self.results.content = ""
         self.replay.visible = False
         self._clear_figures()
+        self._clear_chart()
         if is_compare(lesson):
             self.actions.run(lambda s: s.start_lesson(lesson, quick), f"lesson {lesson.name}")
             return
@@ -167,14 +190,30 @@ class LessonTab:
         self.results.content = f"running **{lesson.title}** headless..."
         self.jobs.submit(self._headless, lesson, quick)
 
+    def _progress(self, lesson: Lesson, what: str, done: int, total: int) -> None:
+        """A batch of the running lesson reports: show how far it is."""
+        self.last_progress = (what, done, total)
+        self.progress.animated = False
+        self.progress.value = round(100.0 * done / max(total, 1), 1)
+        self.results.content = (
+            f"running **{lesson.title}** headless: {what}, {done} of {total} done"
+        )
+
     def _headless(self, lesson: Lesson, quick: bool) -> None:
         from lab.lessons.runner import run_lesson
 
         try:
-            result = run_lesson(lesson, quick=quick)
+            with report_progress(
+                lambda what, done, total: self._progress(lesson, what, done, total)
+            ):
+                result = run_lesson(lesson, quick=quick)
             self.results.content = result_markdown(result)
-            self._flights = dict(result.flights)
-            self.replay.visible = bool(self._flights)
+            self._playback = result.playback()
+            self.replay.visible = self._playback is not None
+            if self._playback is not None:
+                self.replay.label = f"Replay: {self._playback.title}"
+                self._make_chart(self._playback)
+                self.replay_folder.visible = True
             images = [(k, figure_image(f)) for k, f in result.figures.items()]
             with self.figures:
                 self._images = [self.gui.add_image(img, label=k) for k, img in images]
@@ -190,6 +229,63 @@ class LessonTab:
             self.progress.visible = False
             self.progress.animated = False
 
+    # ------------------------------------------------------------------ replay chart
+    def _make_chart(self, replay: Replay) -> None:
+        """The values of a replay's steps (e.g. the error per ILC iteration) as a chart; it
+        shows every step until the replay plays, then grows with it."""
+        variants = list(dict.fromkeys(k for st in replay.steps for k in st.values))
+        if not variants:
+            return
+        n = len(replay.steps)
+        top = max(v for st in replay.steps for v in st.values.values())
+        series = (
+            U.Series(label="step"),
+            *(
+                U.Series(
+                    label=label(k), stroke=color(k), width=2, points=U.Series_Points(show=True)
+                )
+                for k in variants
+            ),
+        )
+        with self.replay_folder:
+            self._chart = self.gui.add_uplot(
+                self._chart_data(replay, n),
+                series,
+                title=f"{replay.value_label} per step",
+                scales={
+                    "x": U.Scale(time=False, range=(0.5, n + 0.5)),
+                    "y": U.Scale(range=(0.0, 1.1 * top if top > 0 else 1.0)),
+                },
+                height=180,
+                aspect=2.0,
+            )
+        self._charted = (-1, n)
+
+    def _chart_data(self, replay: Replay, upto: int) -> tuple[np.ndarray, ...]:
+        steps = replay.steps[: max(upto, 1)]
+        variants = list(dict.fromkeys(k for st in replay.steps for k in st.values))
+        x = np.arange(1, len(steps) + 1, dtype=float)
+        return (x, *[np.array([st.values.get(k, np.nan) for st in steps]) for k in variants])
+
+    def _clear_chart(self) -> None:
+        if self._chart is not None:
+            self._chart.remove()
+            self._chart = None
+        self.replay_folder.visible = False
+        self._playback = None
+
+    def _show_replay(self, session: FlightSession) -> None:
+        """Grow the chart with the replay (or show it whole when no replay plays)."""
+        playing = self._playback is not None and session.replay is self._playback
+        self.stop_replay.visible = playing
+        if self._chart is None or self._playback is None:
+            return
+        upto = session.replay_index + 1 if playing else len(self._playback.steps)
+        key = (upto, int(playing))
+        if key != self._charted:
+            self._charted = key
+            self._chart.data = self._chart_data(self._playback, upto)
+
     def _clear_figures(self) -> None:
         for img in self._images:
             img.remove()
@@ -198,6 +294,7 @@ class LessonTab:
 
     def show(self, snap: Snapshot, session: FlightSession) -> None:
         """Progress of a live lesson, and its table once it has ended."""
+        self._show_replay(session)
         run = session.lesson
         self.end.visible = run is not None
         if run is None:

@@ -263,7 +263,8 @@ class VehicleOverlays:
             wxyz = tuple(float(v) for v in euler_to_quaternion_wxyz(*g.euler))
             lane = self.lanes[name]
             pos = tuple(float(v) for v in g.position + lane)
-            ref = tuple(float(v) for v in reference + lane)
+            own = g.reference if g.reference is not None else reference
+            ref = tuple(float(v) for v in own + lane)
             if name not in self.ghosts:
                 self._add_ghost(name, g, pos, wxyz, ref)
             else:

@@ -33,6 +33,8 @@ from lab.app.references import REFERENCE_KINDS, make_reference
 from lab.app.vehicle import make_payload, swap_base
 from lab.control.architectures import ARCHITECTURES, L1Config
 from lab.lessons.lesson_file import Lesson
+from lab.lessons.result import Replay, ReplayStep
+from lab.lessons.style import label
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
@@ -40,7 +42,7 @@ from lab.sim.events import Attach
 from lab.sim.flight import Flight
 from lab.sim.kernel import STOP_REASONS
 from lab.sim.reference import Hold
-from lab.sim.result import Result, signal_names
+from lab.sim.result import signal_names
 from lab.sim.scenario import Scenario
 
 #: the controllers the GUI offers (lab.sim.scenario.CONTROLLERS without the test stacks)
@@ -129,6 +131,7 @@ class GhostState:
     position: np.ndarray
     euler: np.ndarray
     running: bool
+    reference: np.ndarray | None = None  # its own reference [m] (None: the vehicle's)
 
 
 @dataclass(frozen=True)
@@ -193,8 +196,8 @@ class FlightSession:
         self.speed = 1.0
         self.lesson: LessonRun | None = None
         self.ghosts: dict[str, Flight] = {}
-        #: recorded flights replayed one after another as a ghost (a headless lesson's)
-        self.replays: list[tuple[str, Result]] = []
+        #: a headless lesson's recorded flights, played back as ghosts (None: no replay)
+        self.replay: Replay | None = None
         self.replay_index = 0
         self._replay_t = 0.0
         self.flight = Flight(self._free(), keep_logs=False)
@@ -292,7 +295,7 @@ class FlightSession:
                     flown = steps * f.dt
                     self._debt -= flown
                     self._record()
-            if self.replays and self.playing:
+            if self.replay is not None and self.playing:
                 self._advance_replay(wall_dt * self.speed)
             if self.lesson is not None:
                 if not self.lesson.done and not any(g.running for g in flights):
@@ -563,10 +566,11 @@ class FlightSession:
         self._changed()
 
     # ------------------------------------------------------------------ replays
-    def start_replay(self, flights: dict[str, Result]) -> None:
-        """Replay recorded flights one after another as a ghost beside the vehicle."""
+    def start_replay(self, replay: Replay) -> None:
+        """Play a lesson's recorded flights back beside the vehicle, one step after another
+        (each step's flights side by side, as ghosts in their lanes)."""
         with self.lock:
-            self.replays = [(n, r) for n, r in flights.items() if len(r.t) > 1]
+            self.replay = replay if replay.steps else None
             self.replay_index = 0
             self._replay_t = 0.0
             self._changed()
@@ -574,38 +578,52 @@ class FlightSession:
     def stop_replay(self) -> None:
         """Stop replaying."""
         with self.lock:
-            self.replays = []
+            self.replay = None
             self._changed()
 
+    def replay_step(self) -> ReplayStep | None:
+        """The step played now (None: no replay)."""
+        with self.lock:
+            return None if self.replay is None else self.replay.steps[self.replay_index]
+
     def _advance_replay(self, dt: float) -> None:
+        assert self.replay is not None
         self._replay_t += dt
-        res = self.replays[self.replay_index][1]
-        if self._replay_t > res.t[-1] + REPLAY_GAP:
+        step = self.replay.steps[self.replay_index]
+        if self._replay_t > max(tr.duration for tr in step.tracks.values()) + REPLAY_GAP:
             self._replay_t = 0.0
             self.replay_index += 1
-            if self.replay_index >= len(self.replays):
-                self.replays = []
+            if self.replay_index >= len(self.replay.steps):
+                self.replay = None
             self.version += 1
 
-    def _replay_ghost(self) -> GhostState | None:
-        if not self.replays:
-            return None
-        name, res = self.replays[self.replay_index]
-        t = min(self._replay_t, float(res.t[-1]))
-        pos = np.array([np.interp(t, res.t, res.x[:, a]) for a in range(3)])
-        euler = np.array([np.interp(t, res.t, res.x[:, a]) for a in range(3, 6)])
-        return GhostState(name, pos, euler, True)
+    def _replay_ghosts(self) -> tuple[GhostState, ...]:
+        step = self.replay_step()
+        if step is None:
+            return ()
+        out = []
+        for name, track in step.tracks.items():
+            pose, ref = track.at(self._replay_t)
+            out.append(GhostState(name, pose[:3], pose[3:6], True, ref))
+        return tuple(out)
 
     def replay_text(self) -> str:
-        """Which recorded flight is replayed, or ""."""
+        """Which recorded step is replayed, with its values, or ""."""
         with self.lock:
-            if not self.replays:
+            if self.replay is None:
                 return ""
-            name, res = self.replays[self.replay_index]
-            return (
-                f"replaying **{name}** ({self.replay_index + 1} of {len(self.replays)}), "
-                f"t = {min(self._replay_t, float(res.t[-1])):.1f} of {res.t[-1]:.1f} s"
+            step = self.replay.steps[self.replay_index]
+            n = len(self.replay.steps)
+            dur = max(tr.duration for tr in step.tracks.values())
+            text = (
+                f"replaying {self.replay.title}: **{step.label}** "
+                f"(step {self.replay_index + 1} of {n}), "
+                f"t = {min(self._replay_t, dur):.1f} of {dur:.1f} s"
             )
+            if step.values:
+                vals = ", ".join(f"{label(k)} {v:.3f}" for k, v in step.values.items())
+                text += f"; {self.replay.value_label}: {vals}"
+            return text
 
     # ------------------------------------------------------------------ reading
     def snapshot(self) -> Snapshot:
@@ -617,9 +635,7 @@ class FlightSession:
                 GhostState(name, g.x[:3].copy(), g.x[3:6].copy(), g.running)
                 for name, g in self.ghosts.items()
             )
-            replay = self._replay_ghost()
-            if replay is not None:
-                ghosts += (replay,)
+            ghosts += self._replay_ghosts()
             progress = None
             if self.lesson is not None:
                 progress = min(1.0, f.t / self.lesson.duration)
@@ -654,13 +670,10 @@ class FlightSession:
             _, values = self.history.window(PLOT_SPAN, points)
             out = {"flown": values[:, 0:3].copy(), "reference": values[:, 3:6].copy()}
             for name, h in self.ghost_trails.items():
-                data = h.ordered()
-                idx = np.linspace(0, len(data) - 1, points).round().astype(int)
-                out[name] = data[idx, 1:4]
-            if self.replays:
-                name, res = self.replays[self.replay_index]
-                t = np.linspace(0.0, min(self._replay_t, float(res.t[-1])), points)
-                out[name] = np.stack([np.interp(t, res.t, res.x[:, a]) for a in range(3)], axis=1)
+                out[name] = h.sample(points)[:, 1:4]
+            step = self.replay_step()
+            for name, track in step.tracks.items() if step is not None else ():
+                out[name] = track.positions(self._replay_t, points)
             return out
 
     def status_text(self) -> str:
@@ -682,7 +695,7 @@ class FlightSession:
             )
             if self.lesson is not None:
                 text += f"\n\nlesson: {self.lesson.lesson.title}"
-            if self.replays:
+            if self.replay is not None:
                 text += "\n\n" + self.replay_text()
             elif self.last_stop_reason is not None and f.running:
                 text += f"\n\nlast flight: {self.last_stop_reason}"

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from lab.sim.result import Result
 
 
@@ -23,6 +25,97 @@ class Table:
         return {"title": self.title, "columns": self.columns, "rows": self.rows}
 
 
+@dataclass(frozen=True)
+class Track:
+    """A flown trajectory kept for playback (decimated; a recorded Result is far larger).
+
+    Attributes:
+        t: times [s], shape (n,).
+        pose: position [m] and Euler angles [rad] in F_I, shape (n, 6).
+        reference: the desired position [m] in F_I, shape (n, 3).
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    reference: np.ndarray
+
+    @classmethod
+    def of(cls, res: Result, rate: float = 25.0, desired: Any = None) -> Track:
+        """The pose of ``res`` sampled at ``rate`` [Hz] (and at its last sample), with the
+        flight's reference, or ``desired`` (a :class:`~lab.sim.reference.Reference`) if
+        given (an ILC flight's reference is the learned one, its goal r*_2 another)."""
+        t = np.append(np.arange(0.0, float(res.t[-1]), 1.0 / rate), res.t[-1])
+        pose = np.stack([np.interp(t, res.t, res.x[:, a]) for a in range(6)], axis=1)
+        if desired is None:
+            ref = np.stack([np.interp(t, res.t, res.ref[:, a]) for a in range(3)], axis=1)
+        else:
+            ref = desired.sample(t)[:, :3]
+        return cls(t, pose, ref)
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The pose (6,) and the reference (3,) at time ``t`` [s] (held after the end)."""
+        t = min(max(t, 0.0), float(self.t[-1]))
+        pose = np.array([np.interp(t, self.t, self.pose[:, a]) for a in range(6)])
+        ref = np.array([np.interp(t, self.t, self.reference[:, a]) for a in range(3)])
+        return pose, ref
+
+    def positions(self, t_end: float, points: int) -> np.ndarray:
+        """Positions over [0, t_end] on ``points`` times, shape (points, 3) [m] (a trail)."""
+        t = np.linspace(0.0, min(max(t_end, 0.0), self.duration), points)
+        return np.stack([np.interp(t, self.t, self.pose[:, a]) for a in range(3)], axis=1)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+
+@dataclass(frozen=True)
+class ReplayStep:
+    """One step of a replay: flights flown side by side, and a value per flight.
+
+    Attributes:
+        label: what the step is ("iteration 11, pendulum hung").
+        tracks: the flights by variant (a controller or framework key: it gives the colour).
+        values: a number per variant to plot against the step (e.g. the iteration's error).
+    """
+
+    label: str
+    tracks: dict[str, Track]
+    values: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Replay:
+    """Recorded flights to play back in the browser, one step after another.
+
+    Attributes:
+        title: what is replayed ("ILC iterations").
+        steps: the steps in order.
+        value_label: what the steps' values are, with unit ("error, eq. 7.8 [m]"), or "".
+    """
+
+    title: str
+    steps: tuple[ReplayStep, ...]
+    value_label: str = ""
+
+    @classmethod
+    def one_after_another(cls, flights: dict[str, Result], title: str = "flights") -> Replay:
+        """Each flight a step of its own."""
+        steps = tuple(
+            ReplayStep(name, {name: Track.of(res)})
+            for name, res in flights.items()
+            if len(res.t) > 1
+        )
+        return cls(title, steps)
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "title": self.title,
+            "value_label": self.value_label,
+            "steps": [{"label": s.label, "values": s.values} for s in self.steps],
+        }
+
+
 @dataclass
 class LessonResult:
     """The output of one lesson run.
@@ -34,6 +127,8 @@ class LessonResult:
         tables: tables to print, the lab's values beside the thesis's.
         figures: matplotlib figures by file stem.
         flights: flown results by name (written as CSV).
+        replay: flights for the browser to play back step by step (None: the ``flights``,
+            one after another).
         notes: observations, including where the simulation disagrees with the thesis.
         quick: whether this was a shortened (--quick) run.
     """
@@ -44,8 +139,16 @@ class LessonResult:
     tables: list[Table] = field(default_factory=list)
     figures: dict[str, Any] = field(default_factory=dict)
     flights: dict[str, Result] = field(default_factory=dict)
+    replay: Replay | None = None
     notes: list[str] = field(default_factory=list)
     quick: bool = False
+
+    def playback(self) -> Replay | None:
+        """What the browser can replay: :attr:`replay`, else the flights one after another."""
+        if self.replay is not None:
+            return self.replay
+        replay = Replay.one_after_another(self.flights, f"{self.title}: flights")
+        return replay if replay.steps else None
 
     def summary(self) -> dict[str, Any]:
         return {
@@ -57,6 +160,7 @@ class LessonResult:
             "notes": self.notes,
             "figures": [f"{k}.png" for k in self.figures],
             "flights": {k: r.summary() for k, r in self.flights.items()},
+            "replay": None if self.replay is None else self.replay.summary(),
         }
 
     def write(self, out_dir: str | Path) -> list[Path]:
@@ -79,8 +183,6 @@ class LessonResult:
 
 
 def _default(o: Any) -> Any:
-    import numpy as np
-
     if isinstance(o, np.ndarray):
         return o.tolist()
     if isinstance(o, np.floating | np.integer):
@@ -89,8 +191,6 @@ def _default(o: Any) -> Any:
 
 
 def _jsonable(o: Any) -> Any:
-    import numpy as np
-
     if isinstance(o, dict):
         return {k: _jsonable(v) for k, v in o.items()}
     if isinstance(o, list | tuple):

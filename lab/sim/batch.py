@@ -3,14 +3,19 @@
 Flights are independent, so a batch is spread over worker processes (``fork``: the workers
 inherit the compiled loop, so nothing is compiled twice). Results come back in input order
 and are bit-identical to flying the same scenarios one by one.
+
+A batch with a ``progress`` label shows a bar on stderr; inside :func:`report_progress` it
+also tells a callback (the browser's progress bar) how far it is.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any
 
 from tqdm import tqdm
@@ -18,6 +23,44 @@ from tqdm import tqdm
 from lab.sim.flight import simulate
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
+
+#: ``callback(label, done, total)`` of the batches run in this thread (see report_progress)
+ProgressCallback = Callable[[str, int, int], None]
+_observer: ContextVar[ProgressCallback | None] = ContextVar("l1lab_progress", default=None)
+
+
+@contextmanager
+def report_progress(callback: ProgressCallback) -> Iterator[None]:
+    """Within the block, every batch run by this thread calls ``callback(label, done, total)``:
+    once with ``done = 0`` when it starts, then as each job finishes.
+
+    The callback runs in the calling thread, between jobs; it must be quick.
+    """
+    token = _observer.set(callback)
+    try:
+        yield
+    finally:
+        _observer.reset(token)
+
+
+class _Progress:
+    """A tqdm bar on stderr (when labelled) and the observer of :func:`report_progress`."""
+
+    def __init__(self, total: int, label: str | None) -> None:
+        self.total, self.done, self.label = total, 0, label or "batch"
+        self.bar = tqdm(total=total, desc=label, disable=label is None, leave=False)
+        self.callback = _observer.get()
+        if self.callback is not None:
+            self.callback(self.label, 0, total)
+
+    def update(self) -> None:
+        self.done += 1
+        self.bar.update()
+        if self.callback is not None:
+            self.callback(self.label, self.done, self.total)
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def _fly(job: tuple[Scenario, Callable[[Result], Any] | None]) -> Any:
@@ -58,7 +101,7 @@ def run_many(
     if scheduler is not None:
         return _run_on_dask(jobs, scheduler, progress)
     workers = default_workers() if workers is None else max(1, workers)
-    bar = tqdm(total=len(jobs), desc=progress, disable=progress is None, leave=False)
+    bar = _Progress(len(jobs), progress)
     try:
         if workers == 1 or len(jobs) <= 1:
             out = []
@@ -92,7 +135,7 @@ def _run_on_dask(
         ) from None
     with Client(scheduler) as client:
         futures = client.map(_fly, jobs, pure=False)
-        bar = tqdm(total=len(futures), desc=progress, disable=progress is None, leave=False)
+        bar = _Progress(len(futures), progress)
         for _ in as_completed(futures):
             bar.update()
         bar.close()
@@ -117,7 +160,7 @@ def run_jobs(
     """
     workers = default_workers() if workers is None else max(1, workers)
     jobs = [(fn, a) for a in arg_tuples]
-    bar = tqdm(total=len(jobs), desc=progress, disable=progress is None, leave=False)
+    bar = _Progress(len(jobs), progress)
     try:
         if workers == 1 or len(jobs) <= 1:
             out = []

@@ -334,6 +334,44 @@ def test_a_lesson_runs_to_its_table(browser: Browser) -> None:
     wait_until(lambda: s.speed == 1.0, 30, "speed x1")
 
 
+def test_ilc_iterations_replay_one_after_another(browser: Browser) -> None:
+    """The ILC lesson runs headless with a progress bar fed by its batches; then its
+    iterations play as flights, PD-ILC and L1-ILC side by side, while the error per
+    iteration is plotted up to the one playing."""
+    page, s, lessons = browser.page, browser.session, browser.view.lessons
+    ensure_playing(browser)
+    tab(page, "Lesson")
+    choose(page, "lesson", "ilc")
+    page.get_by_label("quick run (short flights)").check()
+    page.get_by_role("button", name="Run lesson").click()
+    replay = page.get_by_role("button", name="Replay: ILC iterations")
+    expect(replay).to_be_visible(timeout=180_000)
+    assert lessons.last_progress == ("ilc: sets", 8, 8)  # 2 frameworks x 2 modes x 2 sets
+    curve = "error, eq. 7.8 [m] per step"
+    wait_until(lambda: (chart(page, curve) or {}).get("len") == 6, 30, "the whole learning curve")
+    replay.click()
+    wait_until(lambda: s.replay is not None, 30, "the replay to start")
+    wait_until(
+        lambda: {"/ghosts/pd_ilc", "/ghosts/l1_ilc"} <= scene_nodes(page), 30, "both frameworks"
+    )
+    wait_until(lambda: chart(page, curve)["len"] == 1, 30, "the curve cut at iteration 1")
+    time.sleep(0.5)
+    screenshot(page, "ilc-replay.png")
+    tab(page, "Fly")
+    status = page.get_by_text(re.compile(r"iteration 1 of 6 \(nominal vehicle\)")).first
+    expect(status).to_be_visible()
+    choose(page, "speed", "x4")
+    wait_until(lambda: s.replay_index >= 1, 60, "the next iteration")
+    wait_until(lambda: chart(page, curve)["len"] >= 2, 30, "the curve to grow with the replay")
+    tab(page, "Lesson")
+    page.get_by_role("button", name="Stop replay").click()
+    wait_until(lambda: s.replay is None, 30, "the replay to stop")
+    wait_until(lambda: "/ghosts/l1_ilc" not in scene_nodes(page), 30, "the ghosts removed")
+    tab(page, "Fly")
+    choose(page, "speed", "x1")
+    wait_until(lambda: s.speed == 1.0, 30, "speed x1")
+
+
 def test_two_browsers_fly_independently(
     browser: Browser, app: LabApp, context: BrowserContext
 ) -> None:

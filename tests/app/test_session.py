@@ -101,6 +101,26 @@ def test_history_keeps_a_constant_window() -> None:
     assert len(COLUMNS) == 16
 
 
+def test_history_window_interpolates_like_numpy_across_the_wrap() -> None:
+    """The resampled window equals np.interp on the time-ordered samples, whatever the ring
+    buffer's write position (an independent computation of the same window)."""
+    rng = np.random.default_rng(3)
+    h = History(3, 64)
+    h.fill(0.0, np.zeros(3), 12.0)
+    t_now = 0.0
+    for n in (5, 17, 40, 3, 64, 70):  # wraps several times, once with more than capacity
+        t = t_now + np.cumsum(rng.uniform(0.01, 0.4, n))
+        h.extend(t, rng.normal(size=(n, 3)))
+        t_now = float(t[-1])
+        head = h._head
+        data = np.concatenate((h._data[head:], h._data[:head]))
+        grid, values = h.window(PLOT_SPAN, 101)
+        at = data[-1, 0] + grid
+        want = np.stack([np.interp(at, data[:, 0], data[:, 1 + c]) for c in range(3)], axis=1)
+        assert np.allclose(values, want, rtol=0, atol=1e-12)
+        assert np.array_equal(h.sample(2), data[[0, -1]])
+
+
 def test_references_start_now() -> None:
     step = make_reference("step", (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), t_now=100.0)
     rows = step.sample(np.array([100.5, 101.5]))
@@ -155,19 +175,67 @@ def test_a_lesson_can_fly_my_vehicle() -> None:
     assert "vehicle" not in load_lesson("step").settings["scenario"]  # the file is untouched
 
 
+def test_my_vehicle_carries_its_hanging_pendulum_into_a_lesson() -> None:
+    """Recomputing a lesson (Fig. 7.10) "with my vehicle" flies the pendulum too, as a real
+    pendulum hung from the start, besides the rigid payloads' mass properties."""
+    from lab.sim.events import Hang
+
+    s = FlightSession()
+    s.attach("clamp", 0.063, s.airframe.leg("aft_right"))
+    s.attach("pendulum", 0.05, s.airframe.leg("back_left"), length=0.55)
+    f = s.flight
+    lesson = with_vehicle(load_lesson("tuning-contour"), f.truth_now(), f.pendulum_now())
+    sc = lesson_scenario(lesson, quick=True)
+    assert sc.truth.almost_equal(f.truth_now(), 1e-12)
+    hangs = [e for e in sc.events if isinstance(e, Hang)]
+    assert len(hangs) == 1 and hangs[0].t == 0.0
+    bob = hangs[0].payload
+    assert (bob.mass, bob.length) == (0.05, 0.55)
+    assert np.allclose(bob.attach_B, s.airframe.leg("back_left"))
+
+
 def test_replays_play_one_after_another() -> None:
+    from lab.lessons.result import LessonResult
     from lab.sim.flight import simulate
     from lab.sim.scenario import Scenario
 
     s = FlightSession()
     flights = {f"iteration_{i}": simulate(Scenario(duration=1.0)) for i in (1, 2)}
-    s.start_replay(flights)
+    replay = LessonResult("x", "X", flights=flights).playback()
+    assert replay is not None
+    s.start_replay(replay)
     fly(s, 0.5)
     assert [g.controller for g in s.snapshot().ghosts] == ["iteration_1"]
     fly(s, 2.0)
     assert [g.controller for g in s.snapshot().ghosts] == ["iteration_2"]
     fly(s, 2.5)
-    assert s.snapshot().ghosts == () and not s.replays
+    assert s.snapshot().ghosts == () and s.replay is None
+
+
+def test_a_replay_step_flies_its_tracks_side_by_side_with_their_own_references() -> None:
+    from lab.lessons.result import Replay, ReplayStep, Track
+
+    t = np.linspace(0.0, 2.0, 21)
+
+    def track(x0: float) -> Track:
+        pose = np.zeros((21, 6))
+        pose[:, 0] = x0 + t  # flies along x at 1 m/s
+        return Track(t, pose, np.tile([x0, 0.0, 1.0], (21, 1)))
+
+    steps = tuple(
+        ReplayStep(f"iteration {k}", {"pd_ilc": track(0.0), "l1_ilc": track(5.0)}, {"l1_ilc": k})
+        for k in (1, 2)
+    )
+    s = FlightSession()
+    s.start_replay(Replay("ILC iterations", steps, "error [m]"))
+    fly(s, 1.0)
+    ghosts = {g.controller: g for g in s.snapshot().ghosts}
+    assert set(ghosts) == {"pd_ilc", "l1_ilc"}
+    assert abs(ghosts["l1_ilc"].position[0] - 6.0) < 0.06  # 5 m + about 1 s of flight
+    assert ghosts["l1_ilc"].reference.tolist() == [5.0, 0.0, 1.0]
+    assert "iteration 1" in s.status_text() and "step 1 of 2" in s.status_text()
+    fly(s, 2.5)
+    assert s.replay_step() is steps[1] and s.replay_index == 1
 
 
 def test_serve_takes_a_lesson() -> None:

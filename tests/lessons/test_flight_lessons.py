@@ -54,6 +54,21 @@ def test_ilc_metrics_have_the_required_shape(ilc):
     assert set(m["set_std_m"]) == {"pd_ilc", "l1_ilc"}
 
 
+def test_ilc_replay_has_every_iteration_of_both_frameworks(ilc):
+    """The browser replays iteration after iteration, PD-ILC and L1-ILC side by side, each
+    step carrying its iteration's error (the curve of Fig. 7.9a) and the goal r*_2."""
+    replay = ilc.replay
+    assert replay is not None and len(replay.steps) == 20
+    for k, step in enumerate(replay.steps):
+        assert set(step.tracks) == {"pd_ilc", "l1_ilc"}
+        for fw in ("pd_ilc", "l1_ilc"):
+            assert step.values[fw] == ilc.metrics["error_m"][fw][k]
+    last = replay.steps[-1].tracks["l1_ilc"]
+    flown_error = np.mean(np.linalg.norm(last.pose[:, :3] - last.reference, axis=1))
+    assert flown_error < 0.25  # the track follows the figure-eight it was learned for
+    assert "pendulum" in replay.steps[10].label and "nominal" in replay.steps[9].label
+
+
 def test_ilc_learning_converges_and_l1_ilc_is_robust_to_the_pendulum(ilc):
     e_pd, e_l1 = (np.array(ilc.metrics["error_m"][k]) for k in ("pd_ilc", "l1_ilc"))
     assert e_pd[9] < 0.2 * e_pd[0] and e_l1[9] < 0.2 * e_l1[0]  # both learn

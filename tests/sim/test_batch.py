@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from lab.sim.batch import run_many
+from lab.sim.batch import report_progress, run_jobs, run_many
 from lab.sim.flight import simulate
 from lab.sim.reference import Steps
 from lab.sim.result import Result
@@ -33,6 +33,24 @@ def test_parallel_equals_serial_bit_for_bit():
     for a, b in zip(serial, parallel, strict=True):
         assert np.array_equal(a, b)
     assert not np.array_equal(serial[0], serial[1])  # the seeds matter
+
+
+def _square(x: int) -> int:
+    return x * x
+
+
+def test_progress_reaches_an_observer_as_jobs_finish():
+    """The browser's progress bar hears of every finished job, serial or parallel, and the
+    observer ends with its block."""
+    for workers in (1, 2):
+        heard: list[tuple[str, int, int]] = []
+        with report_progress(lambda *a, heard=heard: heard.append(a)):
+            run_many(small_sweep()[:3], reduce=final_state, workers=workers, progress="sweep")
+            out = run_jobs(_square, [(2,), (3,)], workers=workers)
+        assert out == [4, 9]
+        assert heard == [("sweep", k, 3) for k in range(4)] + [("batch", k, 2) for k in range(3)]
+        run_jobs(_square, [(1,)])
+        assert len(heard) == 7  # nobody listens outside the block
 
 
 def test_a_local_dask_cluster_matches_the_local_run_exactly():

@@ -32,7 +32,7 @@ from matplotlib.figure import Figure
 from lab.control.architectures import default_axes
 from lab.control.ilc import ILCParams, LiftedILC, l1_reference_model, mean_error, pd_model
 from lab.lessons.lesson_file import Lesson
-from lab.lessons.result import LessonResult, Table
+from lab.lessons.result import LessonResult, Replay, ReplayStep, Table, Track
 from lab.lessons.style import color, label, subplots
 from lab.model.airframe import load_airframe
 from lab.model.pendulum import SuspendedPayload
@@ -102,8 +102,9 @@ def models(framework: str) -> list[ct.TransferFunction]:
 
 def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
         grid_out: np.ndarray, correction: np.ndarray, pendulum: SuspendedPayload | None,
-        seed: int) -> np.ndarray:  # fmt: skip
-    """One iteration: fly r*_2 + correction; return E = y_2 - r*_2 on the output grid."""
+        seed: int) -> tuple[np.ndarray, Track]:  # fmt: skip
+    """One iteration: fly r*_2 + correction; return E = y_2 - r*_2 on the output grid, and
+    the flight's track (for the browser's replay)."""
     ref = LearnedReference(traj, grid_in, correction)
     events = (Hang(0.0, pendulum),) if pendulum is not None else ()
     sc = Scenario(
@@ -118,7 +119,7 @@ def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
     if not res.completed:
         raise RuntimeError(f"{framework} iteration stopped: {res.stop_reason}")
     y = np.stack([np.interp(grid_out, res.t, res.x[:, a]) for a in range(3)], 1)
-    return y - traj.sample(grid_out)[:, :3]
+    return y - traj.sample(grid_out)[:, :3], Track.of(res, desired=traj)
 
 
 def model_predicted_error(ilc: LiftedILC, traj: Reference) -> np.ndarray:
@@ -135,25 +136,28 @@ def model_predicted_error(ilc: LiftedILC, traj: Reference) -> np.ndarray:
 
 def learn(framework: str, traj: Reference, duration: float, ilc: LiftedILC,
           iterations: int, pendulum: SuspendedPayload | None, seed0: int,
-          learning: bool = True,
-          prior_from_model: bool = False) -> tuple[list[float], LiftedILC, np.ndarray]:  # fmt: skip
-    """Fly ``iterations`` iterations (learning between them, or replaying the correction)."""
-    errors = []
-    E = None
+          learning: bool = True, prior_from_model: bool = False,
+          ) -> tuple[list[float], LiftedILC, list[Track]]:  # fmt: skip
+    """Fly ``iterations`` iterations (learning between them, or replaying the correction);
+    return the error of each, the learner, and the flights' tracks."""
+    errors, tracks = [], []
     if learning and prior_from_model and ilc.iteration == 0:
         ilc.update(model_predicted_error(ilc, traj))
     for j in range(iterations):
-        E = fly(framework, traj, duration, ilc.input_times, ilc.output_times,
-                ilc.correction, pendulum, seed0 + j)  # fmt: skip
+        E, track = fly(framework, traj, duration, ilc.input_times, ilc.output_times,
+                       ilc.correction, pendulum, seed0 + j)  # fmt: skip
         errors.append(mean_error(E))
+        tracks.append(track)
         if learning:
             ilc.update(E)
-    return errors, ilc, E  # type: ignore[return-value]
+    return errors, ilc, tracks
 
 
 def _set_job(framework: str, traj: Reference, duration: float, ilc: LiftedILC, iterations: int,
-             pendulum: SuspendedPayload, seed0: int, learning: bool) -> list[float]:  # fmt: skip
-    return learn(framework, traj, duration, ilc, iterations, pendulum, seed0, learning)[0]
+             pendulum: SuspendedPayload, seed0: int, learning: bool,
+             keep_tracks: bool) -> tuple[list[float], list[Track]]:  # fmt: skip
+    errors, _, tracks = learn(framework, traj, duration, ilc, iterations, pendulum, seed0, learning)
+    return errors, tracks if keep_tracks else []
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
@@ -190,10 +194,10 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
                 keys.append((fw, mode, i))
                 jobs.append((fw, traj, duration, copy.deepcopy(learned[fw][1]), n_it, bob(i),
                              5000 + 100 * i + (0 if mode == "continue" else 50),
-                             mode == "continue"))  # fmt: skip
-    outcomes = dict(
-        zip(keys, run_jobs(_set_job, jobs, progress=f"{lesson.name}: sets"), strict=True)
-    )
+                             mode == "continue", i == 0 and mode == "continue"))  # fmt: skip
+    finished = run_jobs(_set_job, jobs, progress=f"{lesson.name}: sets")
+    outcomes = {key: errors for key, (errors, _) in zip(keys, finished, strict=True)}
+    later = {key[0]: tracks for key, (_, tracks) in zip(keys, finished, strict=True) if tracks}
 
     out = LessonResult(lesson.name, lesson.title, quick=quick)
     error_m, set_std, rows, cont, rep = {}, {}, [], {}, {}
@@ -262,6 +266,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "the L1 filter's bandwidth, so part of its pull remains even for L1-ILC. The spread "
         "between sets is tiny for both, because the simulated pendulum is repeatable too."
     )
+    out.replay = _replay(learned, later, error_m, n_it)
     out.figures["learning"] = _plot_learning(error_m, n_it)
     out.figures["sets_continue"] = _plot_sets(
         cont, n_it, "learning goes on with the pendulum (Fig. 7.9b)"
@@ -270,6 +275,24 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         rep, n_it, f"iteration-{n_it} input replayed with the pendulum (Fig. 7.8)"
     )
     return out
+
+
+def _replay(learned: dict, later: dict[str, list[Track]], error_m: dict[str, list[float]],
+            n_it: int) -> Replay:  # fmt: skip
+    """Both frameworks' iterations side by side, one iteration after another: the learning
+    on the nominal vehicle, then (set 1) learning on with the pendulum hung."""
+    steps = []
+    for k in range(2 * n_it):
+        tracks = {fw: (learned[fw][2][k] if k < n_it else later[fw][k - n_it]) for fw in FRAMEWORKS}
+        what = "nominal vehicle" if k < n_it else "pendulum hung, learning goes on"
+        steps.append(
+            ReplayStep(
+                f"iteration {k + 1} of {2 * n_it} ({what})",
+                tracks,
+                {fw: float(error_m[fw][k]) for fw in FRAMEWORKS},
+            )
+        )
+    return Replay("ILC iterations", tuple(steps), "error, eq. 7.8 [m]")
 
 
 def _plot_learning(error_m: dict[str, list[float]], n_it: int) -> Figure:
