@@ -9,13 +9,16 @@ Method (documented so a student can repeat it): fly the **nominal** vehicle (no 
 sensor noise) under the ``velocity_tracking`` stack, command a small velocity step on one
 axis, record the measured velocity at the command rate, and fit
 
-    A(s) = k / ((tau_1 s + 1)(tau_2 s + 1))
+    A(s) = k e^(-T s) w_n^2 / (s^2 + 2 zeta w_n s + w_n^2)
 
-by least squares on the step response (scipy). The DC gain k is below 1: the baseline's
-velocity loop is proportional, and the rotor drag (about 0.58 1/s) takes part of the
-commanded velocity (k = k_d / (k_d + d/m) with k_d = 2 zeta / tau_xy). A first-order fit
-k / (tau s + 1) is also returned for comparison. The small step keeps the attitude
-commands far from their limits, so the fit describes the linear regime.
+by least squares on the step response (scipy). The dead time T is mostly the command
+link's transport delay (the onboard ``command_delay``, 0.1 s by default) plus the lag of
+the attitude commands; for the rational analysis of thesis 6.3 it enters
+:meth:`PlantFit.tf` as a Pade approximant. The DC gain k is below 1 in x and y: the
+baseline's velocity loop is proportional, and the rotor drag (about 0.58 1/s) takes part
+of the commanded velocity (k = k_d / (k_d + d/m) with k_d = 2 zeta / tau_xy). A first-order
+fit k e^(-T s) / (tau s + 1) is also returned for comparison. The small step keeps the
+attitude commands far from their limits, so the fit describes the linear regime.
 """
 
 from __future__ import annotations
@@ -27,11 +30,15 @@ import control as ct
 import numpy as np
 from scipy.optimize import least_squares
 
+from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe, load_airframe
 from lab.sim.flight import simulate
 from lab.sim.reference import Reference
 from lab.sim.scenario import Scenario
 from lab.sim.sensors import SensorParams
+
+#: order of the Pade approximant of the plant's dead time (phase right to about 40 rad/s)
+PADE_ORDER = 3
 
 
 @dataclass(frozen=True)
@@ -56,7 +63,9 @@ class PlantFit:
     Attributes:
         axis: 0, 1, 2 for x, y, z.
         gain: DC gain k of the second-order fit [-].
-        tau: (tau_1, tau_2) of the second-order fit [s].
+        omega_n: natural frequency w_n of the second-order fit [rad/s].
+        zeta: damping ratio of the second-order fit [-].
+        delay: dead time T of the fit [s].
         tau_first_order: time constant of the first-order fit [s].
         rms_residual: RMS error of the second-order fit, relative to the step size.
         rms_residual_first_order: the same for the first-order fit.
@@ -66,33 +75,49 @@ class PlantFit:
 
     axis: int
     gain: float
-    tau: tuple[float, float]
+    omega_n: float
+    zeta: float
+    delay: float
     tau_first_order: float
     rms_residual: float
     rms_residual_first_order: float
     t: np.ndarray
     response: np.ndarray
 
-    def tf(self) -> ct.TransferFunction:
-        """A(s) = k / ((tau_1 s + 1)(tau_2 s + 1))."""
-        t1, t2 = self.tau
-        return ct.tf([self.gain], np.polymul([t1, 1.0], [t2, 1.0]))
+    def tf(self, pade_order: int = PADE_ORDER) -> ct.TransferFunction:
+        """A(s) = k e^(-T s) w_n^2 / (s^2 + 2 zeta w_n s + w_n^2), the delay as a Pade
+        approximant of ``pade_order`` (0: the delay left out)."""
+        w, z = self.omega_n, self.zeta
+        lag = ct.tf([self.gain * w * w], [1.0, 2.0 * z * w, w * w])
+        if pade_order == 0 or self.delay <= 0.0:
+            return lag
+        return lag * ct.tf(*ct.pade(self.delay, pade_order))
 
     def tf_first_order(self) -> ct.TransferFunction:
-        """The first-order fit k / (tau s + 1) (same DC gain)."""
-        return ct.tf([self.gain], [self.tau_first_order, 1.0])
+        """The first-order fit k e^(-T s) / (tau s + 1) (same DC gain and dead time)."""
+        lag = ct.tf([self.gain], [self.tau_first_order, 1.0])
+        return lag * ct.tf(*ct.pade(self.delay, PADE_ORDER)) if self.delay > 0.0 else lag
 
 
-def _step_2nd(t: np.ndarray, t1: float, t2: float) -> np.ndarray:
-    if abs(t1 - t2) < 1e-6:
-        t2 = t1 + 1e-6
-    return 1.0 - (t1 * np.exp(-t / t1) - t2 * np.exp(-t / t2)) / (t1 - t2)
+def _step_2nd(t: np.ndarray, omega_n: float, zeta: float, delay: float = 0.0) -> np.ndarray:
+    """Unit-step response of e^(-T s) w_n^2 / (s^2 + 2 zeta w_n s + w_n^2), any zeta > 0."""
+    t = np.maximum(t - delay, 0.0)
+    if zeta == 1.0:  # a double pole
+        return 1.0 - np.exp(-omega_n * t) * (1.0 + omega_n * t)
+    root = np.sqrt(complex(zeta * zeta - 1.0))
+    p1, p2 = omega_n * (-zeta + root), omega_n * (-zeta - root)
+    return np.real(1.0 + (p2 * np.exp(p1 * t) - p1 * np.exp(p2 * t)) / (p1 - p2))
 
 
 def identify_velocity_plant(
-    axis: int = 0, airframe: Airframe | None = None, speed: float = 0.2, duration: float = 6.0
+    axis: int = 0,
+    airframe: Airframe | None = None,
+    speed: float = 0.2,
+    duration: float = 6.0,
+    onboard: OnboardParams | None = None,
 ) -> PlantFit:
-    """Fly the identification experiment on ``axis`` and fit A(s) (see the module docstring)."""
+    """Fly the identification experiment on ``axis`` and fit A(s) (see the module docstring);
+    ``onboard`` replaces the default vehicle response (delay, lags)."""
     af = airframe or load_airframe()
     ref = VelocityStep(axis=axis, speed=speed, t0=0.5)
     sc = Scenario(
@@ -102,25 +127,36 @@ def identify_velocity_plant(
         reference=ref,
         duration=duration,
         sensor=SensorParams.noiseless(),
+        onboard=onboard or OnboardParams(),
     )
     res = simulate(sc)
     sel = res.t >= ref.t0
     t = res.t[sel] - ref.t0
     y = res.meas[sel, 6 + axis] / speed
-    fit2 = least_squares(
-        lambda p: p[0] * _step_2nd(t, p[1], p[2]) - y,
-        x0=[1.0, 0.4, 0.05],
-        bounds=([0.1, 1e-3, 1e-3], [2.0, 10.0, 10.0]),
+    # the dead time makes the problem non-convex: start from a few delays, keep the best
+    fit2 = min(
+        (
+            least_squares(
+                lambda p: p[0] * _step_2nd(t, p[1], p[2], p[3]) - y,
+                x0=[1.0, 5.0, 0.8, delay0],
+                bounds=([0.1, 0.1, 0.05, 0.0], [2.0, 100.0, 10.0, 0.5]),
+            )
+            for delay0 in (0.02, 0.1, 0.2)
+        ),
+        key=lambda fit: fit.cost,
     )
-    k = float(fit2.x[0])
+    k, delay = float(fit2.x[0]), float(fit2.x[3])
     fit1 = least_squares(
-        lambda p: k * (1.0 - np.exp(-t / p[0])) - y, x0=[0.5], bounds=([1e-3], [10.0])
+        lambda p: k * (1.0 - np.exp(-np.maximum(t - delay, 0.0) / p[0])) - y,
+        x0=[0.5],
+        bounds=([1e-3], [10.0]),
     )
-    t1, t2 = sorted(fit2.x[1:], reverse=True)
     return PlantFit(
         axis=axis,
         gain=k,
-        tau=(float(t1), float(t2)),
+        omega_n=float(fit2.x[1]),
+        zeta=float(fit2.x[2]),
+        delay=delay,
         tau_first_order=float(abs(fit1.x[0])),
         rms_residual=float(np.sqrt(np.mean(fit2.fun**2))),
         rms_residual_first_order=float(np.sqrt(np.mean(fit1.fun**2))),

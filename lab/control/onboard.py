@@ -14,6 +14,10 @@ payload). With a heavier vehicle the climb-rate integrator absorbs the extra wei
 transient; a CG offset leaves a steady attitude error (a PD loop against a constant
 torque), which the position-level controller has to absorb. Motor forces are saturated at
 the model's rotor limits.
+
+Before the loop, the commands pass what the vehicle does to them on the way in: a transport
+delay (the Wi-Fi link, applied by the simulation loop), first-order lags on the angle and
+climb-rate commands, and optionally stronger descents (:class:`OnboardParams`).
 """
 
 from __future__ import annotations
@@ -25,11 +29,16 @@ from numba import njit
 
 from lab.control.params import kernel_view, require_finite, require_positive, to_kernel
 from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GAMMA, VP_GRAVITY, VP_J, VP_L, VP_M
+from lab.model.errors import ParameterError
+
+#: longest command transport delay accepted [s]
+MAX_COMMAND_DELAY = 0.5
 
 # indices of a command vector
 CMD_PHI, CMD_THETA, CMD_YAW_RATE, CMD_VZ = 0, 1, 2, 3
-#: onboard controller state: the climb-rate integral
-ONBOARD_STATE_SIZE = 1
+#: onboard controller state: the climb-rate integral, then the lagged roll, pitch and
+#: climb-rate commands
+ONBOARD_STATE_SIZE = 4
 
 
 @dataclass(frozen=True)
@@ -46,6 +55,21 @@ class OnboardParams:
         k_climb: climb-rate proportional gain [1/s].
         ki_climb: climb-rate integral gain [1/s^2].
         min_tilt_cos: floor of cos(phi) cos(theta) in the thrust tilt compensation [-].
+        command_delay: transport delay of the off-board commands to the vehicle [s] (the
+            Wi-Fi link; tum_ardrone assumes 100 ms, re-estimated at 50-200 ms), rounded to
+            whole dynamics steps.
+        att_cmd_tau: first-order lag on the roll and pitch commands [s]. With the PD loop
+            it puts the commanded-angle response (63 % at about 0.13 s) in the 0.10-0.14 s
+            that tum_ardrone identified, without softening the loop against torques.
+        climb_cmd_tau: first-order lag on the climb-rate command [s] (0: none). Seen from
+            outside the climb response is then slower (sources give 0.2-1.2 s) while the PI
+            loop still rejects weight changes as fast as before.
+        descent_gain: factor on descent commands [-] (1: symmetric; tum_ardrone's model
+            counts descent commands double).
+
+    The vehicle-response values (delay, lags, descent) are estimates from the AR.Drone
+    notes: the lab's defaults take the 100 ms delay and the attitude lag, and leave the
+    climb response and the descent symmetric.
     """
 
     tilt_max: float = 0.26
@@ -57,10 +81,24 @@ class OnboardParams:
     k_climb: float = 2.5
     ki_climb: float = 1.5
     min_tilt_cos: float = 0.5
+    command_delay: float = 0.1
+    att_cmd_tau: float = 0.05
+    climb_cmd_tau: float = 0.0
+    descent_gain: float = 1.0
 
     def __post_init__(self) -> None:
         require_finite("onboard", self)
-        require_positive("onboard", self, *(f for f in self.__dataclass_fields__))
+        lags = ("command_delay", "att_cmd_tau", "climb_cmd_tau")
+        require_positive("onboard", self, *(f for f in self.__dataclass_fields__ if f not in lags))
+        for name in lags:
+            if getattr(self, name) < 0:
+                raise ParameterError(f"onboard.{name}", getattr(self, name), "must be >= 0 s")
+        if self.command_delay > MAX_COMMAND_DELAY:
+            raise ParameterError(
+                "onboard.command_delay",
+                self.command_delay,
+                f"must be <= {MAX_COMMAND_DELAY} s (a longer link would fly blind)",
+            )
 
     def kernel(self) -> OnboardKernel:  # type: ignore[valid-type]
         return to_kernel(self, OnboardKernel)
@@ -103,6 +141,17 @@ def onboard_step(
     theta_c = clip(cmd[1], -g.tilt_max, g.tilt_max)
     r_c = clip(cmd[2], -g.yaw_rate_max, g.yaw_rate_max)
     vz_c = clip(cmd[3], -g.climb_rate_max, g.climb_rate_max)
+    if vz_c < 0.0:
+        vz_c *= g.descent_gain
+    # the vehicle's response to its commands: first-order lags (exact for a held command)
+    if g.att_cmd_tau > 0.0:
+        a = 1.0 - np.exp(-dt / g.att_cmd_tau)
+        state[1] += a * (phi_c - state[1])
+        state[2] += a * (theta_c - state[2])
+        phi_c, theta_c = state[1], state[2]
+    if g.climb_cmd_tau > 0.0:
+        state[3] += (1.0 - np.exp(-dt / g.climb_cmd_tau)) * (vz_c - state[3])
+        vz_c = state[3]
     m = model[VP_M]
     Jxx = model[VP_J]
     Jyy = model[VP_J + 4]

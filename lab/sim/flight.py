@@ -71,6 +71,8 @@ class Flight:
         self.log_every = sc.rates.every(sc.rates.log, "log")
         self.outer_period = sc.rates.dynamics / sc.rates.outer
         self.latency_samples = round(sc.sensor.latency * sc.sensor.rate)
+        #: the command link holds the commands of the last command_delay seconds
+        self.link_steps = round(sc.onboard.command_delay / self.dt) + 1
         self.stack = _STACKS[sc.controller]
         if check_hover and sc.controller != "motors":
             for phase in sc.truth_phases():
@@ -146,6 +148,7 @@ class Flight:
         self.bl_state = np.zeros(BASELINE_STATE_SIZE)
         self.l1S = np.zeros((3, L1S_SIZE))
         self.cmd = np.zeros(4)
+        self.cmd_link = np.zeros((self.link_steps, 4))
         self._noise = NoiseStream(sc.sensor, sc.seed)
         self._logs: list[tuple[np.ndarray, ...]] = []
 
@@ -208,7 +211,8 @@ class Flight:
             self.baseline_k, self.l1_arch, self.l1K, self.l1P, self.l1S, self.fixed_forces,
             self.sensor_every, self.onboard_every,
             self.outer_period, self.latency_samples, ref, noise, self.meas_buf,
-            self.ob_state, self.bl_state, self.cmd, self.bounds, self.log_every, *logs,
+            self.ob_state, self.bl_state, self.cmd, self.cmd_link, self.bounds,
+            self.log_every, *logs,
         )  # fmt: skip
         self.last_logs = tuple(a[:written] for a in logs)
         if self.keep_logs:

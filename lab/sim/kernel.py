@@ -8,8 +8,10 @@ default). Inside, on their own clocks:
 - at the command rate (70 Hz by default) the position-level controller (the baseline of
   thesis 7.1.1) turns the delayed measurement and the reference into attitude and
   climb-rate commands;
-- every ``onboard_every`` steps the onboard controller turns commands and the fresh sample
-  into rotor forces;
+- the commands travel the command link: the vehicle receives each one ``len(cmd_link) - 1``
+  steps after it was sent (the Wi-Fi transport delay);
+- every ``onboard_every`` steps the onboard controller turns the received commands and the
+  fresh sample into rotor forces;
 - the rotor forces pass a first-order motor lag (exact for a held command) and the truth is
   advanced by one RK4 step; truth vehicles switch at event steps (payload attached or
   dropped), while the controllers keep their own model.
@@ -224,6 +226,7 @@ def advance(
     ob_state: np.ndarray,
     bl_state: np.ndarray,
     cmd: np.ndarray,
+    cmd_link: np.ndarray,
     bounds: np.ndarray,
     log_every: int,
     log_t: np.ndarray,
@@ -294,6 +297,12 @@ def advance(
                 )
                 sig[0], sig[1], sig[2] = acc[0], acc[1], acc[2]
             clock[CLK_OUTER] += 1
+        # command link: the vehicle receives the command sent len(cmd_link) - 1 steps ago
+        # (hover commands, zeros, until the first one arrives)
+        n_link = cmd_link.shape[0]
+        for c in range(4):
+            cmd_link[k % n_link, c] = cmd[c]
+        received = cmd_link[(k + 1) % n_link]
         # onboard controller
         if k % onboard_every == 0:
             if stack == STACK_MOTORS:
@@ -305,7 +314,7 @@ def advance(
                     onboard_g,
                     model,
                     ob_state,
-                    cmd,
+                    received,
                     fresh[3:6],
                     fresh[9:12],
                     fresh[8],

@@ -7,6 +7,7 @@ import pytest
 
 from lab.analysis.l1_closed_loop import VelocityL1Params, analyze_velocity_l1
 from lab.analysis.plant_id import identify_velocity_plant
+from lab.control.onboard import OnboardParams
 
 
 @pytest.fixture(scope="module")
@@ -21,13 +22,23 @@ def test_the_fit_describes_the_flown_response(fit_x):
     # k = k_d / (k_d + d/m), k_d = 2 zeta / tau_xy = 2.02 1/s, d/m = 0.25 / 0.429 1/s
     k_d = 2 * 0.707 / 0.7
     assert fit_x.gain == pytest.approx(k_d / (k_d + 0.25 / 0.429), rel=0.01)
-    t1, t2 = fit_x.tau
-    assert 0.1 < t1 < 1.0 and 0.0 < t2 < t1
+    assert 1.0 < fit_x.omega_n < 20.0 and 0.3 < fit_x.zeta < 1.5
+
+
+def test_the_fitted_dead_time_is_the_command_link_delay(fit_x):
+    """The fitted dead time falls by about the link's 0.1 s when the link has no delay (what
+    remains is the attitude lag and the 70 Hz hold). Not exactly: the delay sits inside the
+    baseline's velocity loop, so the closed loop's shape changes with it too."""
+    assert OnboardParams().command_delay == 0.1
+    direct = identify_velocity_plant(0, onboard=OnboardParams(command_delay=0.0))
+    assert fit_x.delay - direct.delay == pytest.approx(0.1, rel=0.2)
+    assert 0.0 <= direct.delay < 0.06
 
 
 def test_x_and_y_axes_are_alike(fit_x):
     fit_y = identify_velocity_plant(1)
-    assert fit_y.tau == pytest.approx(fit_x.tau, rel=1e-3)  # the "+" layout is symmetric
+    # the "+" layout is symmetric
+    assert (fit_y.omega_n, fit_y.zeta) == pytest.approx((fit_x.omega_n, fit_x.zeta), rel=1e-3)
 
 
 def test_condition_holds_for_the_thesis_tuning_and_fails_for_a_far_too_high_cutoff(fit_x):
