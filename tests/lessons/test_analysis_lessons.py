@@ -202,6 +202,10 @@ def test_tuning_guideline_too_high_cutoff_roughens_u():
     assert values == sorted(values)
     assert values[-1] > 100 * values[0]
     assert all(f["completed"] for f in m["flights"].values())
+    # the flight starts to oscillate by itself where the analysis (A(s) with its dead time)
+    # says H(s) goes unstable: within one step of the flown cutoffs
     onset = m["onset"]["first_oscillating_cutoff_rad_s"]
-    assert onset is not None and onset < m["omega_c_max_condition"]
-    assert any("disagrees" in n for n in lesson("tuning-guideline").notes)
+    calm = m["onset"]["last_calm_cutoff_rad_s"]
+    assert onset is not None and calm is not None
+    assert abs(m["omega_c_max_condition"] - onset) <= onset - calm
+    assert any("agrees" in n for n in lesson("tuning-guideline").notes)

@@ -23,9 +23,9 @@ Front matter::
     experiment = "tuning-guideline"
     quick_duration = 8.0          # flight length under --quick
     window = [2.0, 22.0]          # metric window [s] (eq. 7.7)
-    cutoffs = [1.8, 6.0, 12.0, 20.0]        # rad/s, flown (x and y axes)
-    onset_cutoffs = [6.0, 7.0, ...]         # rad/s, flown with a perfect sensor
-    quick_onset_cutoffs = [8.0, 11.0, 14.0]
+    cutoffs = [1.8, 3.0, 4.5, 8.0]          # rad/s, flown (x and y axes)
+    onset_cutoffs = [2.0, 2.5, ...]         # rad/s, flown with a perfect sensor
+    quick_onset_cutoffs = [2.5, 4.0, 6.0]
     onset_ripple = 0.005          # m/s: u ripple that counts as "oscillating"
     ripple_window = 0.5           # s: u ripple = u minus its moving mean over this window
     L = 0.1                       # Lipschitz bound of the condition (illustrative)
@@ -400,9 +400,9 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     onset_list = [
         float(v)
         for v in (
-            s.get("quick_onset_cutoffs", [8.0, 11.0, 14.0])
+            s.get("quick_onset_cutoffs", [2.5, 4.0, 6.0])
             if quick
-            else s.get("onset_cutoffs", [6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0])
+            else s.get("onset_cutoffs", [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 8.0])
         )
     ]
     clean = cutoff_scenarios(base, onset_list, noiseless=True)
@@ -485,12 +485,12 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     )
     wd = fm.get(wc_default)
     if wd is not None and thesis is not None:
-        latency = base.sensor.latency
         out.notes.append(
             f"At the default cutoff the lab's mean error ({wd['mean_error_m']:.3f} m) is "
             f"{'below' if wd['mean_error_m'] < thesis else 'above'} the thesis's {thesis:g} m "
-            "on the real AR.Drone (Table 7.1). The simulated vehicle is an easier plant: no "
-            f"Wi-Fi delay or timing jitter, sensor latency {latency:g} s, light white noise "
+            "on the real AR.Drone (Table 7.1). The simulated vehicle has the Wi-Fi command "
+            f"delay ({base.onboard.command_delay:g} s) and the tilt lag, but no timing jitter, "
+            f"no gusts, sensor latency {base.sensor.latency:g} s and light white noise "
             "(compare lesson 6). Only the trends of this table carry over, not the metres."
         )
     top = max(flown)
@@ -504,14 +504,30 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             f"{fm[top]['mean_error_m']:.3f} m: the thesis's sign of a too-high cutoff "
             "(oscillation in the output, u no longer smooth)."
         )
-    if onset is not None and upper is not None and onset < upper:
+    last_calm = out.metrics["onset"]["last_calm_cutoff_rad_s"]
+    step = onset - last_calm if onset is not None and last_calm is not None else None
+    if onset is not None and upper is not None and step is not None and abs(upper - onset) <= step:
+        out.notes.append(
+            f"The flight agrees with the linear analysis: with a perfect sensor u stays calm "
+            f"up to {last_calm:g} rad/s and oscillates on its own from {onset:g} rad/s (u_x "
+            f"ripple above {threshold:g} m/s), and the analysis with A(s), its dead time "
+            f"included, puts the end of a stable H(s) at {upper:.2f} rad/s, within one step "
+            "of the flown cutoffs. Leave the dead time out of A(s) and the analysis promises "
+            "stability to far higher cutoffs than the vehicle flies."
+        )
+    elif onset is not None and upper is not None and onset < upper:
         out.notes.append(
             f"The lab disagrees with its own linear analysis: with a perfect sensor u starts to "
             f"oscillate on its own at about {onset:g} rad/s (u_x ripple above {threshold:g} m/s), "
-            f"well below the {upper:.1f} rad/s up to which the analysis with A(s) promises a "
-            "stable H(s). A(s) is a two-pole fit of small velocity steps; it leaves out the "
-            "70 Hz sampling and hold of the L1 loop and everything faster than its two time "
-            "constants, so the condition is only as good as the model of the plant."
+            f"below the {upper:.2f} rad/s up to which the analysis with A(s) promises a "
+            "stable H(s). A(s) is a second-order fit with dead time of small velocity steps; "
+            "it leaves out the 70 Hz sampling and hold of the L1 loop and everything faster, "
+            "so the condition is only as good as the model of the plant."
+        )
+    elif onset is not None and upper is not None:
+        out.notes.append(
+            f"The analysis is conservative here: it ends a stable H(s) at {upper:.2f} rad/s, "
+            f"while with a perfect sensor u oscillates only from {onset:g} rad/s."
         )
     elif onset is None:
         out.notes.append(
