@@ -15,6 +15,7 @@ import pytest
 
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
+from lab.control.onboard import OnboardParams
 from lab.lessons.lesson_file import load_lesson, parse_lesson
 from lab.model.airframe import Rotor, load_airframe
 from lab.model.equilibrium import require_hover
@@ -150,6 +151,16 @@ CASES = {
         lambda: SensorParams(noise_position=-1.0),
         "sensor.noise_position",
         ">= 0",
+    ),
+    "command-delay-negative": (
+        lambda: OnboardParams(command_delay=-0.05),
+        "onboard.command_delay",
+        ">= 0 s",
+    ),
+    "command-delay-too-long": (
+        lambda: OnboardParams(command_delay=2.0),
+        "onboard.command_delay",
+        "fly blind",
     ),
     "duration-not-positive": (lambda: Scenario(duration=0.0), "duration", "> 0"),
     "seed-negative": (lambda: Scenario(seed=-3), "seed", "whole number"),
