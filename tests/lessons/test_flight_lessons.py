@@ -34,7 +34,20 @@ def test_hover_disturbance_every_l1_beats_the_baseline(hover):
     assert all(hover.metrics["completed"].values())
 
 
-def test_step_column_reported_beside_the_thesis():
+def test_hover_disturbance_with_a_slower_climb_the_position_l1_is_the_weakest(hover):
+    """The lesson's sensitivity table (climb response 0.48 s instead of 0.37 s, inside the
+    AR.Drone sources' 0.2-1.2 s): the thesis's explanation of Table 7.1 (the position L1
+    adapts in the outermost loop and loses in z) appears, and every L1 still beats the
+    baseline."""
+    slow = hover.metrics["sensitivity"]["a slower climb response"]
+    err = slow["mean_error_m"]
+    assert all(slow["completed"].values())
+    assert err["l1_velocity"] < err["l1_position"] and err["l1_attitude"] < err["l1_position"]
+    for k in ("l1_position", "l1_velocity", "l1_attitude"):
+        assert err[k] < err["baseline"]
+    # and with the default vehicle the position L1 is the lab's best (the lesson says why)
+    assert hover.metrics["mean_error_m"]["l1_position"] < err["l1_position"] / 3
+
     res = run_lesson("step")
     err = res.metrics["mean_error_m"]
     assert set(err) == {"baseline", "l1_position", "l1_velocity", "l1_attitude"}

@@ -11,9 +11,19 @@ Front matter::
     [scenario]                   # a scenario (scenario-file schema); controller per variant
     [thesis.mean_error_m]        # the thesis's numbers, printed beside the lab's
     [notes]                      # order_differs = "...": shown when the ranking differs
+    [[sensitivity]]              # optional: the same flights with another vehicle response
+    name = "..."                 #   what changes, in a few words
+    why = "..."                  #   the value and where it comes from
+    [sensitivity.onboard]        #   keys of the scenario's [onboard] (or [sensor]) table
+
+A sensitivity flies every variant again with its overrides and adds a table beside the
+main one: how much the ranking depends on what the lab cannot measure about the vehicle.
 """
 
 from __future__ import annotations
+
+import copy
+import dataclasses
 
 from lab.lessons.experiments.common import (
     lesson_scenario,
@@ -35,10 +45,29 @@ def scenarios(lesson: Lesson, quick: bool = False) -> dict[str, object]:
     return {v: with_controller(base, v) for v in lesson.settings.get("variants", ["baseline"])}
 
 
+#: scenario tables a sensitivity may override
+SENSITIVITY_TABLES = ("onboard", "sensor")
+
+
+def sensitivity_scenarios(lesson: Lesson, quick: bool = False) -> dict[str, dict[str, object]]:
+    """The flights of each ``[[sensitivity]]`` entry, by its name and controller."""
+    out = {}
+    for item in lesson.settings.get("sensitivity", []):
+        settings = copy.deepcopy(lesson.settings)
+        sc = settings["scenario"]
+        for table in SENSITIVITY_TABLES:
+            sc[table] = {**sc.get(table, {}), **item.get(table, {})}
+        out[str(item["name"])] = scenarios(dataclasses.replace(lesson, settings=settings), quick)
+    return out
+
+
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     flights = scenarios(lesson, quick)
     keys = list(flights)
-    results = dict(zip(keys, run_many(list(flights.values()), progress=lesson.name), strict=True))
+    what_if = sensitivity_scenarios(lesson, quick)
+    jobs = list(flights.values()) + [sc for group in what_if.values() for sc in group.values()]
+    flown = run_many(jobs, progress=lesson.name)
+    results = dict(zip(keys, flown[: len(keys)], strict=True))
     any_sc = next(iter(flights.values()))
     t0, t1 = window(lesson, any_sc)  # type: ignore[arg-type]
     errors = {k: r.mean_position_error(t0, t1) for k, r in results.items()}
@@ -75,6 +104,34 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         extra = lesson.settings.get("notes", {}).get("order_differs")
         if extra and "the thesis ranks" in note:
             out.notes.append(extra.strip())
+    items = {str(item["name"]): item for item in lesson.settings.get("sensitivity", [])}
+    out.metrics["sensitivity"] = {}
+    for g, (name, group) in enumerate(what_if.items()):
+        start = len(keys) * (g + 1)
+        res = dict(zip(group, flown[start : start + len(group)], strict=True))
+        err = {k: r.mean_position_error(t0, t1) for k, r in res.items()}
+        out.metrics["sensitivity"][name] = {
+            "mean_error_m": err,
+            "completed": {k: r.completed for k, r in res.items()},
+        }
+        out.tables.append(
+            Table(
+                f"The same with {name}: mean position error over {t0:g}-{t1:g} s",
+                ["controller", "lab [m]", "thesis [m]", "flight"],
+                [
+                    [
+                        label(k),
+                        round(err[k], 4),
+                        thesis.get(k, "-"),
+                        res[k].stop_reason.split(":")[0],
+                    ]
+                    for k in res
+                ],
+            )
+        )
+        why = str(items[name].get("why", "")).strip()
+        note = ordering_note("mean position error", err, thesis) if thesis else ""
+        out.notes.append(f"With {name} ({' '.join(why.split())}): {note}".rstrip(": "))
     out.figures["positions"] = plot_positions(results, lesson.title)
     l1 = {k: r for k, r in results.items() if k.startswith("l1_")}
     if l1:
