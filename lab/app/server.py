@@ -21,6 +21,7 @@ Run it with :func:`serve` (``l1lab serve``), or in Python::
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import threading
@@ -288,7 +289,6 @@ def _release_memory() -> None:
     """Give the memory of a departed browser back to the system (glibc keeps freed memory
     in per-thread arenas otherwise, and viser's callbacks run on many threads)."""
     import ctypes
-    import gc
 
     gc.collect()
     try:
@@ -309,6 +309,11 @@ def serve(
         presenter: every browser follows one shared flight.
     """
     app = LabApp(host=host, port=port, lesson=lesson, presenter=presenter)
+    # What is loaded now (numba, scipy, viser, the meshes and models) lives as long as the
+    # server: keep it out of the garbage collector's full passes, which otherwise scan it
+    # all and stall every browser for 0.2-0.4 s each time (measured with 30 browsers).
+    gc.collect()
+    gc.freeze()
     print(f"l1lab is serving at http://{host}:{app.port}")
     if threading.current_thread() is threading.main_thread():
         # a service manager's SIGTERM stops the lab as cleanly as Ctrl-C
