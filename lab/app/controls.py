@@ -28,6 +28,7 @@ from lab.app.vehicle import (
     with_mass,
     with_principal,
 )
+from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe
 
 #: GUI inertia unit: 1e-3 kg m^2
@@ -46,6 +47,27 @@ class Actions(Protocol):
     def run(self, action: Callable[[FlightSession], object], what: str) -> bool: ...
 
     def notify(self, title: str, body: str, color: str = "blue") -> None: ...
+
+
+#: the Vehicle tab's response sliders: label, range, step, hint (the AR.Drone notes' ranges)
+RESPONSE_SLIDERS = {
+    "command_delay": (
+        "command delay [s]", 0.0, 0.2, 0.005,
+        "Wi-Fi transport delay of every command (tum_ardrone: 50-100 ms)",
+    ),
+    "att_cmd_tau": (
+        "tilt lag [s]", 0.0, 0.15, 0.005,
+        "first-order lag on the roll and pitch commands (tilt 63 % in 0.10-0.14 s measured)",
+    ),
+    "climb_cmd_tau": (
+        "climb lag [s]", 0.0, 0.8, 0.01,
+        "first-order lag on the climb-rate command (sources: climb 63 % in 0.2-1.2 s)",
+    ),
+    "descent_gain": (
+        "descent gain [-]", 1.0, 2.0, 0.05,
+        "descent commands count this many times (tum_ardrone's model: 2)",
+    ),
+}  # fmt: skip
 
 
 def _from_browser(event: viser.GuiEvent) -> bool:
@@ -193,8 +215,15 @@ class VehicleTab:
             self.attach = gui.add_button("Attach payload", icon=viser.Icon.PLUS)
             self.attached = gui.add_dropdown("attached payloads", ("(none)",))
             self.detach = gui.add_button("Detach", icon=viser.Icon.MINUS)
+        with gui.add_folder("Response to commands (estimates)", expand_by_default=False):
+            self.response = {
+                key: gui.add_slider(label, lo, hi, step, getattr(OnboardParams(), key), hint=hint)
+                for key, (label, lo, hi, step, hint) in RESPONSE_SLIDERS.items()
+            }
         self._fill_inertia(base)
         self._preset("clamp")
+        for key, slider in self.response.items():
+            slider.on_update(self._response_changer(key, slider))
 
         @self.mass.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -292,8 +321,22 @@ class VehicleTab:
         if tuple(self.attached.options) != options:
             self.attached.options = options
 
+    def _response_changer(
+        self, key: str, slider: viser.GuiInputHandle
+    ) -> Callable[[viser.GuiEvent], None]:
+        def changed(event: viser.GuiEvent) -> None:
+            if _from_browser(event):
+                value = float(slider.value)
+                self.actions.run(
+                    lambda s: s.set_response(self.actions, **{key: value}), f"response {key}"
+                )
+
+        return changed
+
     def sync(self, s: FlightSession) -> None:
         """Show the session's bare vehicle (it was changed elsewhere)."""
+        for key, slider in self.response.items():
+            slider.value = float(getattr(s.onboard, key))
         self.mass.value = round(float(s.base.m), 3)
         self.cg.value = _vec(s.base.r_off)
         self._fill_inertia(s.base)

@@ -14,6 +14,7 @@ import copy
 import dataclasses
 from collections.abc import Mapping
 
+from lab.control.onboard import RESPONSE_FIELDS, OnboardParams
 from lab.lessons.experiments.common import ordering_note, window
 from lab.lessons.experiments.compare import scenarios
 from lab.lessons.lesson_file import Lesson
@@ -41,15 +42,19 @@ def uses_scenario(lesson: Lesson) -> bool:
 
 
 def with_vehicle(
-    lesson: Lesson, truth: MassProperties, pendulum: SuspendedPayload | None = None
+    lesson: Lesson,
+    truth: MassProperties,
+    pendulum: SuspendedPayload | None = None,
+    onboard: OnboardParams | None = None,
 ) -> Lesson:
     """A copy of ``lesson`` whose ``[scenario]`` flies the vehicle ``truth`` (its rigid
     payloads included, as mass properties) instead of the nominal airframe, with
-    ``pendulum`` hung from the start if given (at rest: its swing now is not carried over).
+    ``pendulum`` hung from the start if given (at rest: its swing now is not carried over)
+    and, if given, the response to commands of ``onboard`` (delay, lags).
 
     The lesson file is data: the copy only changes the ``[scenario.vehicle]`` table (mass
-    [kg], r_off [m], J about O_B [kg m^2]) and adds a ``hang`` event at t = 0; the lesson's
-    own events still happen on top.
+    [kg], r_off [m], J about O_B [kg m^2]), the response keys of ``[scenario.onboard]``, and
+    adds a ``hang`` event at t = 0; the lesson's own events still happen on top.
     """
     settings = copy.deepcopy(lesson.settings)
     scenario = settings.setdefault("scenario", {})
@@ -66,6 +71,9 @@ def with_vehicle(
             "position": [float(v) for v in pendulum.attach_B],
         }
         scenario["events"] = [hang, *scenario.get("events", [])]
+    if onboard is not None:
+        response = {k: float(getattr(onboard, k)) for k in RESPONSE_FIELDS}
+        scenario["onboard"] = {**scenario.get("onboard", {}), **response}
     return dataclasses.replace(lesson, settings=settings)
 
 

@@ -92,7 +92,7 @@ class LessonTab:
             "with my vehicle",
             False,
             hint="fly the lesson with the vehicle of the Vehicle tab (mass, CG, inertia, "
-            "rigid payloads) instead of the nominal AR.Drone",
+            "payloads, response to commands) instead of the nominal AR.Drone",
         )
         self.run = gui.add_button("Run lesson", icon=viser.Icon.PLAYER_PLAY)
         self.end = gui.add_button("End lesson", icon=viser.Icon.PLAYER_STOP, visible=False)
@@ -175,7 +175,7 @@ class LessonTab:
             s = self.actions.session
             with s.lock:
                 truth, pendulum = s.flight.truth_now(), s.flight.pendulum_now()
-            lesson = with_vehicle(lesson, truth, pendulum)
+            lesson = with_vehicle(lesson, truth, pendulum, s.onboard)
         self.results.content = ""
         self.replay.visible = False
         self._clear_figures()

@@ -88,6 +88,7 @@ class LabApp:
         shadows: bool = True,
         scenario: Scenario | None = None,
     ) -> None:
+        _limit_malloc_arenas()
         self.verbose = verbose
         self.lesson = load_lesson(lesson).name if lesson is not None else None
         self.scenario = scenario if scenario is not None else live_scenario()
@@ -283,6 +284,23 @@ class LabApp:
                 next_tick = time.perf_counter()
                 delay = 0.0
             self._stop_event.wait(delay)
+
+
+#: glibc malloc arenas allowed (mallopt M_ARENA_MAX); its default is 8 per core
+MALLOC_ARENAS = 2
+
+
+def _limit_malloc_arenas() -> None:
+    """Let glibc keep only a few malloc arenas. viser runs each browser's callbacks on
+    whichever pool thread is free, and every thread that allocates may get an arena of its
+    own; freed memory then stays scattered over them and the resident size creeps up as
+    browsers come and go. Two arenas are plenty for one display thread and viser's pool."""
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6").mallopt(-8, MALLOC_ARENAS)  # M_ARENA_MAX
+    except (OSError, AttributeError):  # not glibc
+        pass
 
 
 def _release_memory() -> None:

@@ -32,6 +32,7 @@ from lab.app.lesson_flights import (
 from lab.app.references import REFERENCE_KINDS, make_reference
 from lab.app.vehicle import make_payload, swap_base
 from lab.control.architectures import ARCHITECTURES, L1Config
+from lab.control.onboard import RESPONSE_FIELDS, OnboardParams
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import Replay, ReplayStep
 from lab.lessons.style import label
@@ -184,6 +185,8 @@ class FlightSession:
         self.airframe = self.free_scenario.airframe
         #: the bare true vehicle (no payload) the GUI edits
         self.base: MassProperties = self.free_scenario.truth
+        #: how the vehicle answers its commands (delay, lags): the Vehicle tab's response
+        self.onboard: OnboardParams = self.free_scenario.onboard
         #: rigid payloads attached from the GUI, by name
         self.rigid: dict[str, RigidPayload] = {}
         self.pendulum: SuspendedPayload | None = None
@@ -223,6 +226,7 @@ class FlightSession:
         return dataclasses.replace(
             sc,
             truth_mass=self.base,
+            onboard=self.onboard,
             controller=self.controller,
             l1=self.l1_configs[arch] if arch else None,
             reference=make_reference(self.reference_kind, self.hover, self.step, 0.0),
@@ -366,6 +370,23 @@ class FlightSession:
             for g, truth in zip(flights[1:], truths[1:], strict=True):
                 g.set_truth_mass(truth, check_hover=False)
             self.base = new_base
+            self._changed(source)
+
+    def set_response(self, source: object = None, **changes: float) -> None:
+        """Change how the vehicle answers its commands (the :data:`RESPONSE_FIELDS` of
+        :class:`~lab.control.onboard.OnboardParams`) in every flight of the session, now.
+
+        Raises:
+            ParameterError: an unknown field or an impossible value (nothing changes).
+        """
+        for key in changes:
+            if key not in RESPONSE_FIELDS:
+                raise ParameterError("onboard", key, f"choose one of {list(RESPONSE_FIELDS)}")
+        with self.lock:
+            new = dataclasses.replace(self.onboard, **{k: float(v) for k, v in changes.items()})
+            for g in self._flights():
+                g.set_onboard(new)
+            self.onboard = new
             self._changed(source)
 
     def attach(

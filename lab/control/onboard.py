@@ -31,6 +31,8 @@ from lab.control.params import kernel_view, require_finite, require_positive, to
 from lab.model.dynamics import VP_FMAX, VP_FMIN, VP_GAMMA, VP_GRAVITY, VP_J, VP_L, VP_M
 from lab.model.errors import ParameterError
 
+#: the fields of OnboardParams that describe the vehicle's response to its commands
+RESPONSE_FIELDS = ("command_delay", "att_cmd_tau", "climb_cmd_tau", "descent_gain")
 #: longest command transport delay accepted [s]
 MAX_COMMAND_DELAY = 0.5
 

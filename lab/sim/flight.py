@@ -19,7 +19,7 @@ import numpy as np
 from lab.control.architectures import ARCHITECTURES, L1Config
 from lab.control.baseline import BASELINE_STATE_SIZE
 from lab.control.l1 import L1S_SIZE
-from lab.control.onboard import ONBOARD_STATE_SIZE
+from lab.control.onboard import ONBOARD_STATE_SIZE, OnboardParams
 from lab.model.dynamics import X_SIZE, pack_vehicle
 from lab.model.equilibrium import hover_trim, require_hover
 from lab.model.errors import ParameterError
@@ -311,6 +311,18 @@ class Flight:
         k = int(self.clock[K.CLK_STEP])
         row = [k, k + round(ev.duration / self.dt), *ev.force_I, *ev.torque_B]
         self.pulses = np.vstack([self.pulses[self.pulses[:, 1] > k], row])
+
+    def set_onboard(self, onboard: OnboardParams) -> None:
+        """Change how the vehicle answers its commands (onboard gains, command delay, lags)
+        between steps. The onboard state carries over; a changed delay refills the command
+        link with the last command sent."""
+        kernel = onboard.kernel()  # OnboardParams validated itself; pack before changing
+        steps = round(onboard.command_delay / self.dt) + 1
+        if steps != self.link_steps:
+            self.link_steps = steps
+            self.cmd_link = np.tile(self.cmd, (steps, 1))
+        self.onboard_k = kernel
+        self.scenario = dataclasses.replace(self.scenario, onboard=onboard)
 
     def set_reference(self, reference: Reference) -> None:
         """Fly a new reference from now on (its clock is the flight's clock)."""

@@ -173,6 +173,9 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
     for name in ("Apply inertia", "Attach payload", "Detach"):
         expect(page.get_by_role("button", name=name, exact=True)).to_be_visible()
     expect(page.get_by_text("hover is feasible").first).to_be_visible()
+    page.get_by_text("Response to commands (estimates)").click()  # a folder, closed at first
+    expect(slider_input(page, "command delay [s]")).to_have_value("0.1")
+    expect(slider_input(page, "tilt lag [s]")).to_have_value("0.05")
     tab(page, "L1")
     expect(page.get_by_label("omega_c [rad/s]")).to_have_value("1.8")
     expect(page.get_by_label("predictor pole m [1/s]")).to_have_value("2.1")

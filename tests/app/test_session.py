@@ -194,6 +194,29 @@ def test_my_vehicle_carries_its_hanging_pendulum_into_a_lesson() -> None:
     assert np.allclose(bob.attach_B, s.airframe.leg("back_left"))
 
 
+def test_the_vehicle_response_changes_live_in_every_flight_and_carries_into_lessons() -> None:
+    from lab.control.onboard import OnboardParams
+
+    s = FlightSession()
+    fly(s, 0.5)
+    s.set_response(command_delay=0.05, climb_cmd_tau=0.2)
+    assert s.flight.scenario.onboard.command_delay == 0.05
+    assert s.flight.link_steps == 51  # 50 ms at 1 kHz, plus the slot being written
+    fly(s, 0.5)
+    assert s.flight.running
+    before = s.onboard
+    for bad in ({"command_delay": -0.1}, {"descent_gain": 0.0}, {"k_climb": 3.0}):
+        with pytest.raises(ParameterError):
+            s.set_response(**bad)
+        assert s.onboard is before and s.flight.scenario.onboard is before  # unchanged
+    s.reset()
+    assert s.flight.scenario.onboard.climb_cmd_tau == 0.2  # a reset keeps the vehicle
+    lesson = with_vehicle(load_lesson("step"), s.flight.truth_now(), None, s.onboard)
+    sc = lesson_scenario(lesson, quick=True)
+    assert (sc.onboard.command_delay, sc.onboard.climb_cmd_tau) == (0.05, 0.2)
+    assert sc.onboard.tilt_max == OnboardParams().tilt_max  # the rest as the lesson has it
+
+
 def test_replays_play_one_after_another() -> None:
     from lab.lessons.result import LessonResult
     from lab.sim.flight import simulate
