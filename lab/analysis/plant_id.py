@@ -166,6 +166,12 @@ def identify_velocity_plant(
 
 
 @functools.cache
+def plant_model(axis: int = 0, onboard: OnboardParams | None = None) -> ct.TransferFunction:
+    """A(s) identified on the AR.Drone with the response to commands ``onboard`` (default:
+    the lab's), cached per axis and response."""
+    return identify_velocity_plant(axis, onboard=onboard).tf()
+
+
 def default_plant_model(axis: int = 0) -> ct.TransferFunction:
     """A(s) identified on the default AR.Drone (cached for the session)."""
-    return identify_velocity_plant(axis).tf()
+    return plant_model(axis, OnboardParams())

@@ -128,13 +128,12 @@ class LessonTab:
         self.stop_replay.on_click(
             lambda e: _from_browser(e) and actions.run(lambda s: s.stop_replay(), "stop replay")
         )
-        self.replay.on_click(
-            lambda e: (
-                _from_browser(e)
-                and self._playback is not None
-                and actions.run(lambda s: s.start_replay(self._playback), "replay")  # type: ignore[arg-type]
-            )
-        )
+
+        @self.replay.on_click
+        def _(event: viser.GuiEvent) -> None:
+            playback = self._playback  # read once: a new run may clear it meanwhile
+            if _from_browser(event) and playback is not None:
+                actions.run(lambda s: s.start_replay(playback), "replay")
 
     def lesson(self) -> Lesson | None:
         """The chosen lesson (None if it cannot be read)."""
@@ -180,6 +179,7 @@ class LessonTab:
         self.replay.visible = False
         self._clear_figures()
         self._clear_chart()
+        self.actions.session.stop_replay()  # the old lesson's flights make way
         if is_compare(lesson):
             self.actions.run(lambda s: s.start_lesson(lesson, quick), f"lesson {lesson.name}")
             return
@@ -276,15 +276,16 @@ class LessonTab:
 
     def _show_replay(self, session: FlightSession) -> None:
         """Grow the chart with the replay (or show it whole when no replay plays)."""
-        playing = self._playback is not None and session.replay is self._playback
+        chart, playback = self._chart, self._playback  # a new run may clear them meanwhile
+        playing = playback is not None and session.replay is playback
         self.stop_replay.visible = playing
-        if self._chart is None or self._playback is None:
+        if chart is None or playback is None:
             return
-        upto = session.replay_index + 1 if playing else len(self._playback.steps)
+        upto = session.replay_index + 1 if playing else len(playback.steps)
         key = (upto, int(playing))
         if key != self._charted:
             self._charted = key
-            self._chart.data = self._chart_data(self._playback, upto)
+            chart.data = self._chart_data(playback, upto)
 
     def _clear_figures(self) -> None:
         for img in self._images:

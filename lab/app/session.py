@@ -382,11 +382,16 @@ class FlightSession:
         for key in changes:
             if key not in RESPONSE_FIELDS:
                 raise ParameterError("onboard", key, f"choose one of {list(RESPONSE_FIELDS)}")
+        values = {k: float(v) for k, v in changes.items()}
         with self.lock:
-            new = dataclasses.replace(self.onboard, **{k: float(v) for k, v in changes.items()})
-            for g in self._flights():
+            flights = self._flights()
+            # each flight keeps its own gains and limits (a lesson's may differ); all are
+            # validated before any changes
+            news = [dataclasses.replace(g.scenario.onboard, **values) for g in flights]
+            mine = dataclasses.replace(self.onboard, **values)
+            for g, new in zip(flights, news, strict=True):
                 g.set_onboard(new)
-            self.onboard = new
+            self.onboard = mine
             self._changed(source)
 
     def attach(
@@ -554,6 +559,7 @@ class FlightSession:
             self.flight = flights[main]
             self.ghosts = {v: f for v, f in flights.items() if v != main}
             self.base = flights[main].scenario.truth
+            self.onboard = flights[main].scenario.onboard
             self.rigid = {}
             self.pendulum = None
             self.controller = main

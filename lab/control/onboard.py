@@ -67,7 +67,8 @@ class OnboardParams:
             outside the climb response is then slower (sources give 0.2-1.2 s) while the PI
             loop still rejects weight changes as fast as before.
         descent_gain: factor on descent commands [-] (1: symmetric; tum_ardrone's model
-            counts descent commands double).
+            counts descent commands double), applied after the climb-rate limit, so a
+            descent may be faster than ``climb_rate_max``.
 
     The vehicle-response values (delay, lags, descent) are estimates from the AR.Drone
     notes: the lab's defaults take the 100 ms delay and the attitude lag, and leave the
@@ -144,16 +145,16 @@ def onboard_step(
     r_c = clip(cmd[2], -g.yaw_rate_max, g.yaw_rate_max)
     vz_c = clip(cmd[3], -g.climb_rate_max, g.climb_rate_max)
     if vz_c < 0.0:
-        vz_c *= g.descent_gain
-    # the vehicle's response to its commands: first-order lags (exact for a held command)
-    if g.att_cmd_tau > 0.0:
-        a = 1.0 - np.exp(-dt / g.att_cmd_tau)
-        state[1] += a * (phi_c - state[1])
-        state[2] += a * (theta_c - state[2])
-        phi_c, theta_c = state[1], state[2]
-    if g.climb_cmd_tau > 0.0:
-        state[3] += (1.0 - np.exp(-dt / g.climb_cmd_tau)) * (vz_c - state[3])
-        vz_c = state[3]
+        vz_c *= g.descent_gain  # after the limit: a descent goes faster than commanded
+    # the vehicle's response to its commands: first-order lags (exact for a held command);
+    # without a lag the state follows the command, so switching a lag on starts smoothly
+    a_att = 1.0 - np.exp(-dt / g.att_cmd_tau) if g.att_cmd_tau > 0.0 else 1.0
+    state[1] += a_att * (phi_c - state[1])
+    state[2] += a_att * (theta_c - state[2])
+    phi_c, theta_c = state[1], state[2]
+    a_climb = 1.0 - np.exp(-dt / g.climb_cmd_tau) if g.climb_cmd_tau > 0.0 else 1.0
+    state[3] += a_climb * (vz_c - state[3])
+    vz_c = state[3]
     m = model[VP_M]
     Jxx = model[VP_J]
     Jyy = model[VP_J + 4]

@@ -208,7 +208,7 @@ def test_the_vehicle_response_changes_live_in_every_flight_and_carries_into_less
     for bad in ({"command_delay": -0.1}, {"descent_gain": 0.0}, {"k_climb": 3.0}):
         with pytest.raises(ParameterError):
             s.set_response(**bad)
-        assert s.onboard is before and s.flight.scenario.onboard is before  # unchanged
+        assert s.onboard == before and s.flight.scenario.onboard == before  # unchanged
     s.reset()
     assert s.flight.scenario.onboard.climb_cmd_tau == 0.2  # a reset keeps the vehicle
     lesson = with_vehicle(load_lesson("step"), s.flight.truth_now(), None, s.onboard)

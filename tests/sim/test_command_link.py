@@ -91,3 +91,24 @@ def test_stronger_descents_and_climb_lag_change_the_climb_response():
 def test_impossible_vehicle_responses_are_refused_with_the_value_named(field, value):
     with pytest.raises(ParameterError, match=f"onboard.{field}"):
         OnboardParams(**{field: value})
+
+
+def test_switching_a_lag_on_mid_flight_starts_from_the_command_being_flown():
+    """Without a lag the lag states follow the commands, so a lag switched on in the browser
+    takes over smoothly instead of restarting from zero."""
+    from lab.sim.flight import Flight
+
+    sc = Scenario(
+        controller="baseline",
+        reference=Steps((0.0, 0.0, 1.0), (0.2,), ((1.0, 0.0, 1.0),)),
+        duration=3.0,
+        sensor=SensorParams.noiseless(),
+        onboard=OnboardParams(att_cmd_tau=0.0),
+    )
+    f = Flight(sc)
+    f.advance(0.6)
+    pitch_cmd = f.ob_state[2]
+    assert abs(pitch_cmd) > 0.05  # the step is being flown, nose down
+    f.set_onboard(OnboardParams(att_cmd_tau=0.05))
+    f.advance(0.01)
+    assert abs(f.ob_state[2] - pitch_cmd) < 0.02

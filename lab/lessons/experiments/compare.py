@@ -131,7 +131,8 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         )
         why = str(items[name].get("why", "")).strip()
         note = ordering_note("mean position error", err, thesis) if thesis else ""
-        out.notes.append(f"With {name} ({' '.join(why.split())}): {note}".rstrip(": "))
+        what = f"With {name} ({' '.join(why.split())})" if why else f"With {name}"
+        out.notes.append(f"{what}: {note}" if note else what)
     out.figures["positions"] = plot_positions(results, lesson.title)
     l1 = {k: r for k, r in results.items() if k.startswith("l1_")}
     if l1:

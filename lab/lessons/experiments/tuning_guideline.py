@@ -7,7 +7,8 @@ Three parts:
    both over the (m, K) plane (:func:`lab.analysis.l1_closed_loop.zeta_omega_from_tuning`,
    :func:`~lab.analysis.l1_closed_loop.tuning_from_zeta_omega`).
 2. The L1-norm condition (6.30) of the closed loop (Section 6.3) with the plant A(s)
-   identified from the simulator (:func:`lab.analysis.plant_id.default_plant_model`), over
+   identified from the simulator on the lesson's vehicle response
+   (:func:`lab.analysis.plant_id.plant_model`), over
    a range of cutoffs omega_c, with its verdict
    (:func:`lab.analysis.l1_closed_loop.analyze_velocity_l1`).
 3. What a too-high cutoff does in flight: the hover-disturbance scenario (63 g clamp at the
@@ -57,7 +58,7 @@ from lab.analysis.l1_closed_loop import (
     tuning_from_zeta_omega,
     zeta_omega_from_tuning,
 )
-from lab.analysis.plant_id import default_plant_model
+from lab.analysis.plant_id import plant_model
 from lab.control.architectures import L1Config, default_axes
 from lab.lessons.experiments.common import lesson_scenario, window
 from lab.lessons.lesson_file import Lesson
@@ -360,7 +361,8 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     out.figures["zeta_omega_map"] = figure_zeta_omega(tunings, designs)
 
     # 2. the L1-norm condition
-    A = default_plant_model(0)
+    base = lesson_scenario(lesson, quick)  # the analysis identifies A(s) on its vehicle
+    A = plant_model(0, base.onboard)
     L = float(s.get("L", 0.1))
     lo, hi = (float(v) for v in s.get("condition_range", [0.3, 40.0]))
     n = int(s.get("quick_condition_points", 30) if quick else s.get("condition_points", 80))
@@ -369,7 +371,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     scan = condition_scan(A, m_xy, K_xy, L, cut_grid)
     holds = [a.condition_holds for a in scan]
     lower, upper = condition_edges(A, m_xy, K_xy, L, cut_grid, holds, 3 if quick else 7)
-    flown = [float(v) for v in s.get("cutoffs", [1.8, 6.0, 12.0, 20.0])]
+    flown = [float(v) for v in s.get("cutoffs", [1.8, 3.0, 4.5, 8.0])]
     at_flown = {
         w: analyze_velocity_l1(VelocityL1Params(A=A, m=m_xy, omega_c=w, K=K_xy, L=L)) for w in flown
     }
@@ -393,7 +395,6 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     out.figures["reference_step"] = figure_reference_step(at_flown, m_xy, K_xy)
 
     # 3. the flights
-    base = lesson_scenario(lesson, quick)
     t0, t1 = window(lesson, base)
     width = float(s.get("ripple_window", 0.5))
     flights = cutoff_scenarios(base, flown)
@@ -488,8 +489,9 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         out.notes.append(
             f"At the default cutoff the lab's mean error ({wd['mean_error_m']:.3f} m) is "
             f"{'below' if wd['mean_error_m'] < thesis else 'above'} the thesis's {thesis:g} m "
-            "on the real AR.Drone (Table 7.1). The simulated vehicle has the Wi-Fi command "
-            f"delay ({base.onboard.command_delay:g} s) and the tilt lag, but no timing jitter, "
+            "on the real AR.Drone (Table 7.1). The simulated vehicle has a Wi-Fi command "
+            f"delay of {base.onboard.command_delay:g} s and a tilt lag of "
+            f"{base.onboard.att_cmd_tau:g} s, but no timing jitter, "
             f"no gusts, sensor latency {base.sensor.latency:g} s and light white noise "
             "(compare lesson 6). Only the trends of this table carry over, not the metres."
         )
