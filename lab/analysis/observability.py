@@ -175,6 +175,26 @@ class ObservabilityReport:
 
 
 # ------------------------------------------------------------------------ user input
+def random_state(rng: np.random.Generator) -> np.ndarray:
+    """A test point: a 12-state with non-trivial attitude, velocities and rates."""
+    return np.concatenate(
+        [
+            rng.uniform(-2, 2, 3),
+            rng.uniform(-0.6, 0.6, 2),
+            rng.uniform(-np.pi, np.pi, 1),
+            rng.uniform(-1.5, 1.5, 3),
+            rng.uniform(-1.5, 1.5, 3),
+        ]
+    )
+
+
+def hover_state(psi: float = 0.7) -> np.ndarray:
+    """A test point: at rest, level, heading psi [rad] (eq. 4.47)."""
+    x = np.zeros(12)
+    x[5] = psi
+    return x
+
+
 def resolve_outputs(outputs: str | Iterable[str] | None) -> tuple[str, ...]:
     """Measured states from names and groups (``"position"``, ``"rates"``, ``"all"``, ``"u"``).
 

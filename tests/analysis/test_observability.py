@@ -35,22 +35,10 @@ def random_mass(seed: int, r_off: tuple[float, float, float] | None = None) -> M
 
 def random_state(seed: int) -> np.ndarray:
     """A state with non-trivial attitude, velocities and rates."""
-    rng = np.random.default_rng(1000 + seed)
-    return np.concatenate(
-        [
-            rng.uniform(-2, 2, 3),
-            rng.uniform(-0.6, 0.6, 2),
-            rng.uniform(-np.pi, np.pi, 1),
-            rng.uniform(-1.5, 1.5, 3),
-            rng.uniform(-1.5, 1.5, 3),
-        ]
-    )
+    return ob.random_state(np.random.default_rng(1000 + seed))
 
 
-def hover_state(psi: float = 0.7) -> np.ndarray:
-    x = np.zeros(12)
-    x[5] = psi
-    return x
+hover_state = ob.hover_state
 
 
 @pytest.fixture(scope="module")

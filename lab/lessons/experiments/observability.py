@@ -37,7 +37,12 @@ from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
 from lab.analysis import observability as ob
-from lab.analysis.observability import ObservabilityReport, observability_report
+from lab.analysis.observability import (
+    ObservabilityReport,
+    hover_state,
+    observability_report,
+    random_state,
+)
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import COLORS
@@ -66,26 +71,6 @@ def random_mass(rng: np.random.Generator, centred: bool = False) -> MassProperti
     R = Rotation.random(random_state=rng).as_matrix()
     r = np.zeros(3) if centred else rng.uniform(-0.03, 0.03, 3)
     return MassProperties.from_cg_inertia(rng.uniform(0.35, 0.8), r, R @ np.diag(moments) @ R.T)
-
-
-def random_state(rng: np.random.Generator) -> np.ndarray:
-    """A state with non-trivial attitude, velocities and rates (12)."""
-    return np.concatenate(
-        [
-            rng.uniform(-2, 2, 3),
-            rng.uniform(-0.6, 0.6, 2),
-            rng.uniform(-np.pi, np.pi, 1),
-            rng.uniform(-1.5, 1.5, 3),
-            rng.uniform(-1.5, 1.5, 3),
-        ]
-    )
-
-
-def hover_state(psi: float = 0.7) -> np.ndarray:
-    """At rest, level, heading psi (eq. 4.47)."""
-    x = np.zeros(12)
-    x[5] = psi
-    return x
 
 
 def short_direction(direction: ob.UnobservableDirection, keep: float = 0.05) -> str:
