@@ -74,6 +74,16 @@ def _from_browser(event: viser.GuiEvent) -> bool:
     return event.client is not None
 
 
+def on_click_run(
+    button: viser.GuiButtonHandle,
+    actions: Actions,
+    action: Callable[[FlightSession], object],
+    what: str,
+) -> None:
+    """Apply ``action`` to the browser's session when the user clicks ``button``."""
+    button.on_click(lambda e: _from_browser(e) and actions.run(action, what))
+
+
 def _vec(v: object) -> tuple[float, float, float]:
     a = np.asarray(v, dtype=float).reshape(3)
     return (float(a[0]), float(a[1]), float(a[2]))
@@ -115,13 +125,9 @@ class FlyTab:
             self.present = gui.add_button("Present my flight to everyone")
             self.unpresent = gui.add_button("Stop presenting", visible=False)
 
-        self.play.on_click(lambda e: _from_browser(e) and actions.run(lambda s: s.play(), "play"))
-        self.pause.on_click(
-            lambda e: _from_browser(e) and actions.run(lambda s: s.pause(), "pause")
-        )
-        self.reset.on_click(
-            lambda e: _from_browser(e) and actions.run(lambda s: s.reset(), "reset")
-        )
+        on_click_run(self.play, actions, lambda s: s.play(), "play")
+        on_click_run(self.pause, actions, lambda s: s.pause(), "pause")
+        on_click_run(self.reset, actions, lambda s: s.reset(), "reset")
 
         @self.speed.on_update
         def _(event: viser.GuiEvent) -> None:

@@ -18,7 +18,7 @@ import numpy as np
 import viser
 import viser.uplot as U
 
-from lab.app.controls import Actions, _from_browser
+from lab.app.controls import Actions, _from_browser, on_click_run
 from lab.app.lesson_flights import is_compare, result_markdown, uses_scenario, with_vehicle
 from lab.app.overlays import LANE_SPACING
 from lab.app.session import FlightSession, Snapshot
@@ -122,12 +122,8 @@ class LessonTab:
 
         self.choice.on_update(lambda _: self.show_lesson(self.choice.value))
         self.run.on_click(lambda e: _from_browser(e) and self.start())
-        self.end.on_click(
-            lambda e: _from_browser(e) and actions.run(lambda s: s.end_lesson(), "end lesson")
-        )
-        self.stop_replay.on_click(
-            lambda e: _from_browser(e) and actions.run(lambda s: s.stop_replay(), "stop replay")
-        )
+        on_click_run(self.end, actions, lambda s: s.end_lesson(), "end lesson")
+        on_click_run(self.stop_replay, actions, lambda s: s.stop_replay(), "stop replay")
 
         @self.replay.on_click
         def _(event: viser.GuiEvent) -> None:
