@@ -103,8 +103,8 @@ def models(framework: str) -> list[ct.TransferFunction]:
 def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
         grid_out: np.ndarray, correction: np.ndarray, pendulum: SuspendedPayload | None,
         seed: int) -> tuple[np.ndarray, Track]:  # fmt: skip
-    """One iteration: fly r*_2 + correction; return E = y_2 - r*_2 on the output grid, and
-    the flight's track (for the browser's replay)."""
+    """One iteration: fly r*_2 + correction; return E = y_2 - r*_2 on the output grid (y_2
+    the measured position), and the flight's track (for the browser's replay)."""
     ref = LearnedReference(traj, grid_in, correction)
     events = (Hang(0.0, pendulum),) if pendulum is not None else ()
     sc = Scenario(
@@ -118,7 +118,8 @@ def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
     res = simulate(sc)
     if not res.completed:
         raise RuntimeError(f"{framework} iteration stopped: {res.stop_reason}")
-    y = np.stack([np.interp(grid_out, res.t, res.x[:, a]) for a in range(3)], 1)
+    # the learner sees what the motion capture saw, never the true state
+    y = np.stack([np.interp(grid_out, res.t, res.meas[:, a]) for a in range(3)], 1)
     return y - traj.sample(grid_out)[:, :3], Track.of(res, desired=traj)
 
 
