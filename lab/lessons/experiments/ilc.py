@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from lab.control.architectures import default_axes
 from lab.control.ilc import ILCParams, LiftedILC, l1_reference_model, mean_error, pd_model
@@ -302,6 +303,7 @@ def _plot_learning(error_m: dict[str, list[float]], n_it: int) -> Figure:
         ax.plot(np.arange(1, len(e) + 1), e, "o-", color=color(fw), label=label(fw))
     ax.axvline(n_it + 0.5, color="k", ls=":", lw=1)
     ax.text(n_it + 0.6, ax.get_ylim()[1] * 0.9, "pendulum hung", fontsize=8)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("iteration")
     ax.set_ylabel("error, eq. 7.8 [m]")
     ax.set_title("Learning, then the mass disturbance (Fig. 7.9a)")
@@ -318,6 +320,7 @@ def _plot_sets(errors: dict[str, np.ndarray], n_it: int, title: str) -> Figure:
         mean, std = e.mean(0), e.std(0)
         ax.plot(it, mean, "o-", color=color(fw), label=f"{label(fw)}: mean of {e.shape[0]} sets")
         ax.fill_between(it, mean - std, mean + std, color=color(fw), alpha=0.2)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("iteration")
     ax.set_ylabel("error, eq. 7.8 [m]")
     ax.set_title(title)
