@@ -16,6 +16,7 @@ import pytest
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
+from lab.lessons.experiments.ilc import protocol as ilc_protocol
 from lab.lessons.lesson_file import load_lesson, parse_lesson
 from lab.model.airframe import Rotor, load_airframe
 from lab.model.equilibrium import require_hover
@@ -198,6 +199,11 @@ CASES = {
         lambda: load_scenario(Path("/nonexistent/flight.toml")),
         "file",
         "no such file",
+    ),
+    "ilc-settle-negative": (
+        lambda: ilc_protocol({"trajectory": {"settle": -2.0}}),
+        "trajectory.settle",
+        "must be >= 0 s",
     ),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),

@@ -40,17 +40,22 @@ class Track:
     reference: np.ndarray
 
     @classmethod
-    def of(cls, res: Result, rate: float = 25.0, desired: Any = None) -> Track:
+    def of(cls, res: Result, rate: float = 25.0, desired: Any = None, start: float = 0.0) -> Track:
         """The pose of ``res`` sampled at ``rate`` [Hz] (and at its last sample), with the
         flight's reference, or ``desired`` (a :class:`~lab.sim.reference.Reference`) if
-        given (an ILC flight's reference is the learned one, its goal r*_2 another)."""
-        t = np.append(np.arange(0.0, float(res.t[-1]), 1.0 / rate), res.t[-1])
+        given (an ILC flight's reference is the learned one, its goal r*_2 another).
+
+        With ``start`` [s] > 0 the track keeps the flight from that time on, and its clock
+        starts there (the measured run after a settling hover); ``desired`` is then sampled
+        on the run's clock.
+        """
+        t = np.append(np.arange(start, float(res.t[-1]), 1.0 / rate), res.t[-1])
         pose = np.stack([np.interp(t, res.t, res.x[:, a]) for a in range(6)], axis=1)
         if desired is None:
             ref = np.stack([np.interp(t, res.t, res.ref[:, a]) for a in range(3)], axis=1)
         else:
-            ref = desired.sample(t)[:, :3]
-        return cls(t, pose, ref)
+            ref = desired.sample(t - start)[:, :3]
+        return cls(t - start, pose, ref)
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The pose (6,) and the reference (3,) at time ``t`` [s] (held after the end)."""

@@ -168,6 +168,7 @@ def run_jobs(
                 out.append(_call(job))
                 bar.update()
             return out
+        simulate(Scenario(duration=0.01))  # load the compiled loop once, before forking
         ctx = mp.get_context("fork")
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
             out = []

@@ -189,3 +189,32 @@ class Path(Reference):
 
     def describe(self) -> dict[str, object]:
         return {"type": "path", "times": list(map(float, self.times)), "n": len(self.times)}
+
+
+@dataclass(frozen=True)
+class Settled(Reference):
+    """Hover at rest at ``base``'s start for ``settle`` [s], then fly ``base`` ``settle`` later.
+
+    An experiment's flight seen from the vehicle: it hovers steadily at the start point with
+    whatever it carries before the measured run begins, so every run starts from the same
+    hover state (an iteration of the ILC lesson, for example). ``base`` at time t is flown at
+    flight time t + ``settle``; during the hover the desired velocity is zero.
+    """
+
+    base: Reference = field(default_factory=Hold)
+    settle: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.settle, int | float) and np.isfinite(self.settle)) or (
+            self.settle < 0
+        ):
+            raise ParameterError("reference.settle", self.settle, "must be a finite time >= 0 s")
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        out = self.base.sample(np.maximum(t - self.settle, 0.0))
+        out[t < self.settle, 3:6] = 0.0
+        return out
+
+    def describe(self) -> dict[str, object]:
+        return {"type": "settled", "settle": float(self.settle), "base": self.base.describe()}

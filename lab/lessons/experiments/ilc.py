@@ -13,6 +13,11 @@ Design (documented here because the thesis leaves it to its reference [44]):
   are models of what the loop *should* do; the simulated truth differs from both.
 - **Kalman filter and update**: the random-walk disturbance filter and the bounded,
   slope-regularised least-squares update of ``LiftedILC`` with the lesson's settings.
+- **Each iteration** starts as a flight does: the vehicle hovers at the start point with what
+  it carries for ``settle`` seconds, and the iteration's clock (the ILC's grids and eq. 7.8)
+  starts after that hover, so every iteration starts from the same steady hover (an ILC
+  needs the same initial state each time) and no iteration includes the moment a payload is
+  hung on.
 - **Experiment**: 10 learning iterations on the nominal vehicle; then the 50 g bob is hung
   on a 55 cm string below the back-left leg (a coupled pendulum, not a rigid mass), and
   (a) learning goes on for 10 more iterations, in 5 sets, and (b) the iteration-10 input is
@@ -23,6 +28,7 @@ Design (documented here because the thesis leaves it to its reference [44]):
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import control as ct
@@ -36,11 +42,12 @@ from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Replay, ReplayStep, Table, Track
 from lab.lessons.style import color, label, subplots
 from lab.model.airframe import load_airframe
+from lab.model.errors import ParameterError
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.batch import run_jobs
 from lab.sim.events import Hang
 from lab.sim.flight import simulate
-from lab.sim.reference import Path, Reference
+from lab.sim.reference import Path, Reference, Settled
 from lab.sim.scenario import Scenario
 
 FRAMEWORKS = {"pd_ilc": "baseline", "l1_ilc": "l1_velocity"}
@@ -62,6 +69,34 @@ class LearnedReference(Reference):
             slope = np.gradient(du, self.times)
             out[:, 3 + a] += np.interp(t, self.times, slope, left=0.0, right=0.0)
         return out
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """How each iteration is flown.
+
+    Attributes:
+        goal: the desired trajectory r*_2, on the iteration's clock.
+        duration: length of the measured iteration [s].
+        settle: hover at the start point before the iteration's clock starts [s].
+    """
+
+    goal: Path
+    duration: float
+    settle: float
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.settle) or self.settle < 0:
+            raise ParameterError(
+                "trajectory.settle", self.settle, "the hover before each iteration must be >= 0 s"
+            )
+
+
+def protocol(settings: dict) -> Protocol:
+    """The lesson's iteration protocol: the figure-eight and the settling hover."""
+    goal, duration = figure_eight(settings)
+    settle = float(settings.get("trajectory", {}).get("settle", 10.0))
+    return Protocol(goal, duration, settle)
 
 
 def figure_eight(settings: dict) -> tuple[Path, float]:
@@ -101,18 +136,19 @@ def models(framework: str) -> list[ct.TransferFunction]:
     return [pd_model(0.7, 0.707), pd_model(0.7, 0.707), ct.tf([k_z], [1.0, k_z])]
 
 
-def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
-        grid_out: np.ndarray, correction: np.ndarray, pendulum: SuspendedPayload | None,
+def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray,
+        correction: np.ndarray, pendulum: SuspendedPayload | None,
         seed: int) -> tuple[np.ndarray, Track]:  # fmt: skip
-    """One iteration: fly r*_2 + correction; return E = y_2 - r*_2 on the output grid (y_2
-    the measured position), and the flight's track (for the browser's replay)."""
-    ref = LearnedReference(traj, grid_in, correction)
+    """One iteration: hover with the payload (if any) for ``run.settle``, then fly
+    r*_2 + correction; return E = y_2 - r*_2 on the output grid (y_2 the measured position,
+    on the iteration's clock), and the iteration's track (for the browser's replay)."""
+    ref = Settled(LearnedReference(run.goal, grid_in, correction), run.settle)
     events = (Hang(0.0, pendulum),) if pendulum is not None else ()
     sc = Scenario(
         name=f"ilc-{framework}",
         controller=FRAMEWORKS[framework],
         reference=ref,
-        duration=duration,
+        duration=run.settle + run.duration,
         seed=seed,
         events=events,
     )
@@ -120,8 +156,10 @@ def fly(framework: str, traj: Reference, duration: float, grid_in: np.ndarray,
     if not res.completed:
         raise RuntimeError(f"{framework} iteration stopped: {res.stop_reason}")
     # the learner sees what the motion capture saw, never the true state
-    y = np.stack([np.interp(grid_out, res.t, res.meas[:, a]) for a in range(3)], 1)
-    return y - traj.sample(grid_out)[:, :3], Track.of(res, desired=traj)
+    t = grid_out + run.settle
+    y = np.stack([np.interp(t, res.t, res.meas[:, a]) for a in range(3)], 1)
+    track = Track.of(res, desired=run.goal, start=run.settle)
+    return y - run.goal.sample(grid_out)[:, :3], track
 
 
 def model_predicted_error(ilc: LiftedILC, traj: Reference) -> np.ndarray:
@@ -136,7 +174,7 @@ def model_predicted_error(ilc: LiftedILC, traj: Reference) -> np.ndarray:
     return np.column_stack([ilc.lifted(a) @ r_in[:, a] - r_out[:, a] for a in range(3)])
 
 
-def learn(framework: str, traj: Reference, duration: float, ilc: LiftedILC,
+def learn(framework: str, run: Protocol, ilc: LiftedILC,
           iterations: int, pendulum: SuspendedPayload | None, seed0: int,
           learning: bool = True, prior_from_model: bool = False,
           ) -> tuple[list[float], LiftedILC, list[Track]]:  # fmt: skip
@@ -144,10 +182,10 @@ def learn(framework: str, traj: Reference, duration: float, ilc: LiftedILC,
     return the error of each, the learner, and the flights' tracks."""
     errors, tracks = [], []
     if learning and prior_from_model and ilc.iteration == 0:
-        ilc.update(model_predicted_error(ilc, traj))
+        ilc.update(model_predicted_error(ilc, run.goal))
     for j in range(iterations):
-        E, track = fly(framework, traj, duration, ilc.input_times, ilc.output_times,
-                       ilc.correction, pendulum, seed0 + j)  # fmt: skip
+        E, track = fly(framework, run, ilc.input_times, ilc.output_times, ilc.correction,
+                       pendulum, seed0 + j)  # fmt: skip
         errors.append(mean_error(E))
         tracks.append(track)
         if learning:
@@ -155,20 +193,20 @@ def learn(framework: str, traj: Reference, duration: float, ilc: LiftedILC,
     return errors, ilc, tracks
 
 
-def _set_job(framework: str, traj: Reference, duration: float, ilc: LiftedILC, iterations: int,
+def _set_job(framework: str, run: Protocol, ilc: LiftedILC, iterations: int,
              pendulum: SuspendedPayload, seed0: int, learning: bool,
              keep_tracks: bool) -> tuple[list[float], list[Track]]:  # fmt: skip
-    errors, _, tracks = learn(framework, traj, duration, ilc, iterations, pendulum, seed0, learning)
+    errors, _, tracks = learn(framework, run, ilc, iterations, pendulum, seed0, learning)
     return errors, tracks if keep_tracks else []
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     st = lesson.settings
-    traj, duration = figure_eight(st)
+    run = protocol(st)
     n_it = int(st.get("quick_iterations", 3) if quick else st.get("iterations", 10))
     n_sets = int(st.get("quick_sets", 2) if quick else st.get("sets", 5))
     params = ILCParams(**st.get("ilc", {}))
-    N = round(duration / params.Ts)
+    N = round(run.duration / params.Ts)
     pend_cfg = st.get("pendulum", {})
     leg = load_airframe().leg(pend_cfg.get("leg", "back_left"))
     swings = np.linspace(0.05, float(pend_cfg.get("swing_max", 0.25)), n_sets)
@@ -184,7 +222,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     fresh = {fw: LiftedILC(models(fw), N, params) for fw in FRAMEWORKS}
     phase_a = run_jobs(
         learn,
-        [(fw, traj, duration, fresh[fw], n_it, None, 1000, True, prior) for fw in FRAMEWORKS],
+        [(fw, run, fresh[fw], n_it, None, 1000, True, prior) for fw in FRAMEWORKS],
         progress=f"{lesson.name}: learning",
     )
     learned = {fw: r for fw, r in zip(FRAMEWORKS, phase_a, strict=True)}
@@ -194,7 +232,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         for mode in ("continue", "repeat"):
             for i in range(n_sets):
                 keys.append((fw, mode, i))
-                jobs.append((fw, traj, duration, copy.deepcopy(learned[fw][1]), n_it, bob(i),
+                jobs.append((fw, run, copy.deepcopy(learned[fw][1]), n_it, bob(i),
                              5000 + 100 * i + (0 if mode == "continue" else 50),
                              mode == "continue", i == 0 and mode == "continue"))  # fmt: skip
     finished = run_jobs(_set_job, jobs, progress=f"{lesson.name}: sets")
@@ -264,9 +302,12 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "than a real flight (no gusts, no battery sag, clean motion capture), so both "
         "frameworks learn down to about a centimetre, well below the thesis's 0.09-0.13 m. "
         "Against that floor even the L1-ILC's small increase is a large ratio; compare the "
-        "absolute increases instead. The swinging bob (period about 1.5 s, 4.2 rad/s) is above "
-        "the L1 filter's bandwidth, so part of its pull remains even for L1-ILC. The spread "
-        "between sets is tiny for both, because the simulated pendulum is repeatable too."
+        "absolute increases instead. What remains of it comes from the bob swinging as the "
+        "vehicle accelerates along the figure-eight (period about 1.5 s, 4.2 rad/s, above "
+        "the L1 filter's bandwidth); the hang itself is over before each iteration starts "
+        "(the settling hover). The spread between sets is tiny for both: the sets differ "
+        "only in their sensor noise and the bob's initial swing, which the hover has mostly "
+        "damped, and nothing else in the simulation changes from flight to flight."
     )
     out.replay = _replay(learned, later, error_m, n_it)
     out.figures["learning"] = _plot_learning(error_m, n_it)
