@@ -193,28 +193,47 @@ class Path(Reference):
 
 @dataclass(frozen=True)
 class Settled(Reference):
-    """Hover at rest at ``base``'s start for ``settle`` [s], then fly ``base`` ``settle`` later.
+    """Hover at rest for ``settle`` [s], then fly ``base`` ``settle`` later.
 
     An experiment's flight seen from the vehicle: it hovers steadily at the start point with
     whatever it carries before the measured run begins, so every run starts from the same
     hover state (an iteration of the ILC lesson, for example). ``base`` at time t is flown at
     flight time t + ``settle``; during the hover the desired velocity is zero.
+
+    Attributes:
+        base: the reference of the measured run, on the run's clock.
+        settle: length of the hover [s], >= 0.
+        hover: the hover point in F_I [m]; default ``base``'s start. (The ILC lesson hovers
+            at the goal's start, not at the learned reference's, which moves from iteration
+            to iteration.)
     """
 
     base: Reference = field(default_factory=Hold)
     settle: float = 0.0
+    hover: Sequence[float] | None = None
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.settle, int | float) and np.isfinite(self.settle)) or (
-            self.settle < 0
+        if (
+            isinstance(self.settle, bool)
+            or not isinstance(self.settle, int | float)
+            or not np.isfinite(self.settle)
+            or self.settle < 0
         ):
             raise ParameterError("reference.settle", self.settle, "must be a finite time >= 0 s")
+        if self.hover is not None:
+            _point("reference.hover", self.hover)
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         out = self.base.sample(np.maximum(t - self.settle, 0.0))
-        out[t < self.settle, 3:6] = 0.0
+        hovering = t < self.settle
+        out[hovering, 3:6] = 0.0
+        if self.hover is not None:
+            out[hovering, :3] = _point("reference.hover", self.hover)
         return out
 
     def describe(self) -> dict[str, object]:
-        return {"type": "settled", "settle": float(self.settle), "base": self.base.describe()}
+        d: dict[str, object] = {"type": "settled", "settle": float(self.settle)}
+        if self.hover is not None:
+            d["hover"] = list(map(float, self.hover))
+        return d | {"base": self.base.describe()}

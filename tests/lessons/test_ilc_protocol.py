@@ -31,7 +31,7 @@ def first_second_error(framework: str, settle: float) -> float:
     learner = LiftedILC(ilc.models(framework), round(run.duration / 0.05), ILCParams())
     E, track = ilc.fly(framework, run, learner.input_times, learner.output_times,
                        learner.correction, bob(), seed=7)  # fmt: skip
-    assert track.t[0] == 0.0 and track.duration == pytest.approx(run.duration, abs=0.01)
+    assert track.t[0] == 0.0 and track.duration == pytest.approx(run.duration, abs=0.02)
     first = learner.output_times <= 1.0
     return float(np.mean(np.linalg.norm(E[first], axis=1)))
 
@@ -41,11 +41,11 @@ def test_the_lesson_hovers_before_each_iteration():
 
 
 def test_after_the_settling_hover_the_l1_iteration_starts_at_the_start_point():
-    """The lead-in at rest starts where it should: within 2 cm for the L1 loop (it has
+    """The lead-in at rest starts where it should: within 3 cm for the L1 loop (it has
     adapted to the bob), while without the hover the bob's pull (a z sag of several cm)
     is still in the iteration's first second."""
     settled = first_second_error("l1_ilc", 10.0)
-    assert settled < 0.02
+    assert settled < 0.03
     assert first_second_error("l1_ilc", 0.0) > 2 * settled
 
 

@@ -2,28 +2,46 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
 from lab.lessons.result import Track
 from lab.model.errors import ParameterError
 from lab.sim.flight import simulate
-from lab.sim.reference import Path, Settled
+from lab.sim.reference import Path, Reference, Settled
 from lab.sim.scenario import Scenario
 
 LINE = Path((0.0, 4.0), ((0.0, 0.0, 1.0), (2.0, -1.0, 1.5)))
 
 
+@dataclass(frozen=True)
+class Cruise(Reference):
+    """Already moving at t = 0: x = 1 + 0.5 t [m], 0.5 m/s along x."""
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(t), 7))
+        out[:, 0] = 1.0 + 0.5 * t
+        out[:, 2] = 1.0
+        out[:, 3] = 0.5
+        return out
+
+
 def test_settled_hovers_at_the_start_at_rest_then_flies_the_base_later():
-    ref = Settled(LINE, 3.0)
+    ref = Settled(Cruise(), 3.0)
     before = ref.sample(np.array([0.0, 1.0, 2.999]))
-    assert np.allclose(before[:, :3], [0.0, 0.0, 1.0])
-    assert np.all(before[:, 3:6] == 0.0)
+    assert np.allclose(before[:, :3], [1.0, 0.0, 1.0])
+    assert np.all(before[:, 3:6] == 0.0)  # the base moves at t = 0; the hover does not
     t = np.linspace(0.0, 4.0, 9)
-    assert np.allclose(ref.sample(t + 3.0), LINE.sample(t))
-    # on the way: the desired velocity is the path's (2 m in x over 4 s is not constant
-    # for a clamped spline, but it is the base's own)
-    assert ref.sample(np.array([5.0]))[0, 3] == pytest.approx(LINE.sample(np.array([2.0]))[0, 3])
+    assert np.allclose(ref.sample(t + 3.0), Cruise().sample(t))
+    assert ref.initial_position() == pytest.approx([1.0, 0.0, 1.0])
+
+
+def test_settled_hovers_where_it_is_told():
+    ref = Settled(Cruise(), 2.0, hover=(0.0, 0.5, 1.2))
+    assert np.allclose(ref.sample(np.array([0.0, 1.9]))[:, :3], [0.0, 0.5, 1.2])
+    assert np.allclose(ref.sample(np.array([2.0, 4.0])), Cruise().sample(np.array([0.0, 2.0])))
 
 
 def test_settled_with_no_hover_is_the_base():
@@ -37,6 +55,11 @@ def test_settled_refuses_an_impossible_hover_time(bad):
         Settled(LINE, bad)
 
 
+def test_settled_refuses_an_impossible_hover_point():
+    with pytest.raises(ParameterError, match=r"reference\.hover"):
+        Settled(LINE, 1.0, hover=(0.0, float("nan"), 1.0))
+
+
 def test_a_track_after_the_hover_starts_its_clock_when_the_run_starts():
     """Track.of(start=...) keeps the measured run only, on the run's own clock, with the goal
     sampled on that clock: the vehicle is at the goal's start when the track starts."""
@@ -47,5 +70,9 @@ def test_a_track_after_the_hover_starts_its_clock_when_the_run_starts():
     assert np.allclose(track.reference[-1], [2.0, -1.0, 1.5])
     pose0, _ = track.at(0.0)
     assert np.allclose(pose0[:3], [0.0, 0.0, 1.0], atol=0.02)  # hovered steadily at the start
-    k = np.searchsorted(res.t, 3.0)
-    assert np.allclose(track.pose[0, :3], res.x[k, :3], atol=1e-3)
+    # on the way the track's time tau is the flight's tau + 3 s (the vehicle is moving then)
+    k = np.searchsorted(res.t, 5.0)
+    pose2, ref2 = track.at(2.0)
+    assert np.linalg.norm(res.x[k, :3] - res.x[np.searchsorted(res.t, 4.0), :3]) > 0.1
+    assert np.allclose(pose2[:3], res.x[k, :3], atol=1e-6)
+    assert np.allclose(ref2, LINE.sample(np.array([2.0]))[0, :3])

@@ -95,8 +95,10 @@ class Protocol:
 def protocol(settings: dict) -> Protocol:
     """The lesson's iteration protocol: the figure-eight and the settling hover."""
     goal, duration = figure_eight(settings)
-    settle = float(settings.get("trajectory", {}).get("settle", 10.0))
-    return Protocol(goal, duration, settle)
+    settle = settings.get("trajectory", {}).get("settle", 10.0)
+    if isinstance(settle, bool) or not isinstance(settle, int | float):
+        raise ParameterError("trajectory.settle", settle, "must be a number of seconds")
+    return Protocol(goal, duration, float(settle))
 
 
 def figure_eight(settings: dict) -> tuple[Path, float]:
@@ -142,13 +144,15 @@ def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray
     """One iteration: hover with the payload (if any) for ``run.settle``, then fly
     r*_2 + correction; return E = y_2 - r*_2 on the output grid (y_2 the measured position,
     on the iteration's clock), and the iteration's track (for the browser's replay)."""
-    ref = Settled(LearnedReference(run.goal, grid_in, correction), run.settle)
+    # the hover is at the goal's start: the correction starts to act when the clock does
+    ref = Settled(LearnedReference(run.goal, grid_in, correction), run.settle,
+                  hover=tuple(run.goal.initial_position()))  # fmt: skip
     events = (Hang(0.0, pendulum),) if pendulum is not None else ()
     sc = Scenario(
         name=f"ilc-{framework}",
         controller=FRAMEWORKS[framework],
         reference=ref,
-        duration=run.settle + run.duration,
+        duration=run.settle + run.duration + 0.01,  # the record covers the last grid time
         seed=seed,
         events=events,
     )
@@ -163,14 +167,19 @@ def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray
 
 
 def model_predicted_error(ilc: LiftedILC, traj: Reference) -> np.ndarray:
-    """The error the lifted model predicts with no correction, F r*_in - r*_out (N, 3).
+    """The error the lifted model predicts with no correction (N, 3).
+
+    The model starts from rest at zero, so it flies the deviations from the start point
+    r*(0): F (r*_in - r*(0)) - (r*_out - r*(0)).
 
     Feeding it to the ILC before the first flight computes the initial input from the model
     (the L1-ILC journal paper: "the first attempt is already precise when the initial input
     is computed from the reference model"). Each framework uses its own model.
     """
-    r_in = traj.sample(ilc.input_times)[:, :3]
-    r_out = traj.sample(ilc.output_times)[:, :3]
+    # the lifted model starts from rest at zero: fly it in deviations from the start point
+    r0 = traj.initial_position()
+    r_in = traj.sample(ilc.input_times)[:, :3] - r0
+    r_out = traj.sample(ilc.output_times)[:, :3] - r0
     return np.column_stack([ilc.lifted(a) @ r_in[:, a] - r_out[:, a] for a in range(3)])
 
 
@@ -304,10 +313,11 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "Against that floor even the L1-ILC's small increase is a large ratio; compare the "
         "absolute increases instead. What remains of it comes from the bob swinging as the "
         "vehicle accelerates along the figure-eight (period about 1.5 s, 4.2 rad/s, above "
-        "the L1 filter's bandwidth); the hang itself is over before each iteration starts "
-        "(the settling hover). The spread between sets is tiny for both: the sets differ "
-        "only in their sensor noise and the bob's initial swing, which the hover has mostly "
-        "damped, and nothing else in the simulation changes from flight to flight."
+        "the L1 filter's bandwidth) and from the last of the hang's z sag, which the 10 s "
+        "settling hover has mostly but not entirely removed. The spread between sets is tiny "
+        "for both: the sets differ only in their sensor noise and in the size and direction "
+        "of the bob's initial swing, which the hover has mostly damped, and nothing else in "
+        "the simulation changes from flight to flight."
     )
     out.replay = _replay(learned, later, error_m, n_it)
     out.figures["learning"] = _plot_learning(error_m, n_it)
