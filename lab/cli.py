@@ -16,7 +16,7 @@ from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
-from rich.table import Table as RichTable
+from threadpoolctl import threadpool_limits
 
 from lab.model.errors import ParameterError
 
@@ -88,7 +88,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     console.print(table)
     from lab.lessons.lesson_file import available_lessons, load_lesson
 
-    lessons = RichTable(title="lessons (l1lab run NAME [--out DIR] [--quick])")
+    lessons = Table(title="lessons (l1lab run NAME [--out DIR] [--quick])")
     lessons.add_column("name")
     lessons.add_column("title")
     for name in available_lessons():
@@ -207,6 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # The lab's matrices are small (3x3 trims, 5th-order filters, one ILC axis at a time):
+    # one BLAS thread does them as fast, and idle BLAS threads spinning on the cores would
+    # slow the flights and the browser sessions running beside them.
+    threadpool_limits(1)
     try:
         return int(args.func(args))
     except ParameterError as exc:

@@ -4,6 +4,10 @@ Flights are independent, so a batch is spread over worker processes (``fork``: t
 inherit the compiled loop, so nothing is compiled twice). Results come back in input order
 and are bit-identical to flying the same scenarios one by one.
 
+Each worker runs its linear algebra on one thread: a flight's BLAS calls are tiny, and
+with OpenBLAS's default of one thread per core the workers' idle BLAS threads spin on the
+cores the other workers need (on two cores that made two workers slower than one).
+
 A batch with a ``progress`` label shows a bar on stderr; inside :func:`report_progress` it
 also tells a callback (the browser's progress bar) how far it is.
 """
@@ -18,6 +22,7 @@ from contextlib import contextmanager
 from contextvars import ContextVar
 from typing import Any
 
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from lab.sim.flight import simulate
@@ -61,6 +66,18 @@ class _Progress:
 
     def close(self) -> None:
         self.bar.close()
+
+
+def _worker_init() -> None:
+    """In each worker process: one BLAS/OpenMP thread (see the module docstring)."""
+    threadpool_limits(1)
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of forked workers that inherit the compiled loop."""
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=mp.get_context("fork"), initializer=_worker_init
+    )
 
 
 def _fly(job: tuple[Scenario, Callable[[Result], Any] | None]) -> Any:
@@ -110,8 +127,7 @@ def run_many(
                 bar.update()
             return out
         simulate(scenarios[0])  # make sure the compiled loop is loaded before forking
-        ctx = mp.get_context("fork")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        with _pool(min(workers, len(jobs))) as pool:
             out = []
             chunk = max(1, len(jobs) // (4 * workers))
             for r in pool.map(_fly, jobs, chunksize=chunk):
@@ -169,8 +185,7 @@ def run_jobs(
                 bar.update()
             return out
         simulate(Scenario(duration=0.01))  # load the compiled loop once, before forking
-        ctx = mp.get_context("fork")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        with _pool(min(workers, len(jobs))) as pool:
             out = []
             for r in pool.map(_call, jobs):
                 out.append(r)

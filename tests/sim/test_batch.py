@@ -89,3 +89,16 @@ def test_same_scenario_and_seed_are_bit_identical_across_processes():
         for _ in range(2)
     }
     assert len(runs) == 1 and len(runs.pop().strip()) == 64
+
+
+def blas_threads(_: int) -> list[int]:
+    """The BLAS thread counts numpy's libraries run with in this process."""
+    from threadpoolctl import threadpool_info
+
+    return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+
+def test_workers_run_blas_on_one_thread():
+    """Idle BLAS threads spin on the cores the other workers need; each worker gets one."""
+    per_worker = run_jobs(blas_threads, [(i,) for i in range(4)], workers=2)
+    assert all(counts and set(counts) == {1} for counts in per_worker), per_worker
