@@ -86,7 +86,9 @@ def test_ilc_learning_converges_and_l1_ilc_is_robust_to_the_pendulum(ilc):
     e_pd, e_l1 = (np.array(ilc.metrics["error_m"][k]) for k in ("pd_ilc", "l1_ilc"))
     assert e_pd[9] < 0.2 * e_pd[0] and e_l1[9] < 0.2 * e_l1[0]  # both learn
     assert e_pd[10] >= 2.0 * e_pd[9]  # PD-ILC at least doubles after the disturbance
-    assert e_l1[10] - e_l1[9] < 0.5 * (e_pd[10] - e_pd[9])  # L1-ILC's increase is smaller
+    # L1-ILC's increase is a small fraction of PD-ILC's (each iteration starts from a steady
+    # hover with the bob hung, so the increase is what the bob does during the figure-eight)
+    assert e_l1[10] - e_l1[9] < 0.2 * (e_pd[10] - e_pd[9])
     assert e_l1[10] < 0.5 * e_pd[10]
     rep = ilc.metrics["repeat_mean_m"]
     assert rep["l1_ilc"] < 0.5 * rep["pd_ilc"]  # the replayed input generalises with L1
