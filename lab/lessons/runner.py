@@ -30,4 +30,6 @@ def print_result(result: LessonResult, console: Console | None = None) -> None:
             rt.add_row(*[escape(f"{v:.4g}" if isinstance(v, float) else str(v)) for v in row])
         console.print(rt)
     for note in result.notes:
-        console.print(f"- {escape(note)}", highlight=False)
+        # a note's line breaks come from the lesson file; let the terminal wrap it
+        text = "\n\n".join(" ".join(par.split()) for par in note.split("\n\n"))
+        console.print(f"- {escape(text)}", highlight=False)

@@ -10,7 +10,8 @@ Front matter::
     quick_duration = 6.0         # flight length under --quick
     [scenario]                   # a scenario (scenario-file schema); controller per variant
     [thesis.mean_error_m]        # the thesis's numbers, printed beside the lab's
-    [notes]                      # order_differs = "...": shown when the ranking differs
+    [notes]                      # order_differs = "...": shown when the ranking differs;
+                                 # any other key: always shown
     [[sensitivity]]              # optional: the same flights with another vehicle response
     name = "..."                 #   what changes, in a few words
     why = "..."                  #   the value and where it comes from
@@ -98,12 +99,14 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             rows,
         )
     )
+    notes = dict(lesson.settings.get("notes", {}))
+    order_differs = notes.pop("order_differs", None)
     if thesis:
         note = ordering_note("mean position error", errors, thesis)
         out.notes.append(note)
-        extra = lesson.settings.get("notes", {}).get("order_differs")
-        if extra and "the thesis ranks" in note:
-            out.notes.append(extra.strip())
+        if order_differs and "the thesis ranks" in note:
+            out.notes.append(str(order_differs).strip())
+    out.notes.extend(str(text).strip() for text in notes.values())
     items = {str(item["name"]): item for item in lesson.settings.get("sensitivity", [])}
     out.metrics["sensitivity"] = {}
     for g, (name, group) in enumerate(what_if.items()):
