@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,14 +26,62 @@ console = Console(width=None if sys.stdout.isatty() else 120)
 err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 120)
 
 
+def _writable_folder(option: str, path: Path) -> Path:
+    """``path`` as an output folder (created if missing), or a ParameterError saying why not."""
+    if path.exists() and not path.is_dir():
+        raise ParameterError(option, str(path), "is a file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(
+            option, str(path), f"cannot create the folder ({exc.strerror})"
+        ) from None
+    if not os.access(path, os.W_OK):
+        raise ParameterError(option, str(path), "the folder is not writable")
+    return path
+
+
+def _writable_file(option: str, path: str | None) -> None:
+    """Refuse an output file that cannot be written, before anything is flown."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise ParameterError(option, path, "is a folder; give a file name")
+    _writable_folder(option, p.parent if str(p.parent) else Path("."))
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from lab.lessons.lesson_file import find_lesson
+    from lab.lessons.lesson_file import available_lessons, find_lesson
 
     if find_lesson(args.target) is not None:
+        for option, given in (("--csv", args.csv), ("--series", args.series)):
+            if given:
+                raise ParameterError(
+                    option,
+                    args.target,
+                    "applies to a scenario flight; a lesson writes its CSV files and "
+                    "result.json to --out DIR",
+                )
         return _run_lesson(args)
     from lab.sim.flight import simulate
-    from lab.sim.scenario_file import load_scenario
+    from lab.sim.scenario_file import available_scenarios, load_scenario
 
+    target = Path(args.target)
+    if not target.suffix and not target.exists() and args.target not in available_scenarios():
+        raise ParameterError(
+            "run",
+            args.target,
+            f"no such lesson or scenario; lessons: {available_lessons()}, "
+            f"scenarios: {available_scenarios()} (or give a .md / .toml file)",
+        )
+    for option, given in (("--out", args.out), ("--quick", args.quick)):
+        if given:
+            raise ParameterError(
+                option, args.target, "applies to lessons; a scenario writes --json PATH, --csv PATH"
+            )
+    _writable_file("--json", args.json)
+    _writable_file("--csv", args.csv)
     scenario = load_scenario(args.target)
     result = simulate(scenario, check_hover=scenario.controller != "motors")
     summary = result.summary()
@@ -62,12 +111,21 @@ def _run_lesson(args: argparse.Namespace) -> int:
         import os
 
         os.environ["L1LAB_SCHEDULER"] = args.scheduler
-    result = run_lesson(args.target, quick=args.quick)
+    from lab.lessons.lesson_file import load_lesson
+
+    lesson = load_lesson(args.target)
+    out = _writable_folder("--out", Path(args.out or Path("out") / lesson.name))
+    _writable_file("--json", args.json)
+    result = run_lesson(lesson, quick=args.quick)
     console.print(f"[bold]{result.title}[/]" + (" (quick run)" if result.quick else ""))
     print_result(result, console)
-    out = Path(args.out or Path("out") / result.lesson)
     written = result.write(out)
-    console.print(f"wrote {len(written)} files to {out}/ (figures, CSV, result.json)")
+    kinds = [
+        f"{sum(p.suffix == ext for p in written)} {what}"
+        for ext, what in ((".png", "figures"), (".csv", "CSV time series"))
+        if any(p.suffix == ext for p in written)
+    ]
+    console.print(f"wrote {', '.join([*kinds, 'result.json'])} to {out}/")
     if args.json:
         import shutil
 
@@ -98,6 +156,8 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
+    if not 0 < args.port < 65536:
+        raise ParameterError("--port", args.port, "must be a TCP port from 1 to 65535")
     from lab.app.server import serve
 
     serve(host=args.host, port=args.port, lesson=args.lesson, presenter=args.presenter)
@@ -185,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--csv", metavar="PATH", help="write the time series as CSV")
     run.add_argument("--series", action="store_true", help="include the time series in --json")
     run.set_defaults(func=_cmd_run)
-    lst = sub.add_parser("list", help="list the built-in scenarios")
+    lst = sub.add_parser("list", help="list the lessons and the built-in scenarios")
     lst.set_defaults(func=_cmd_list)
     srv = sub.add_parser("serve", help="launch the browser lab")
     srv.add_argument("--host", default="127.0.0.1", help="address to bind (0.0.0.0 for a class)")

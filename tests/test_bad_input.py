@@ -41,6 +41,27 @@ def _binary_file() -> Path:
     return path
 
 
+#: a small compare lesson; each case breaks one thing in it
+LESSON = """+++
+name = "mine"
+title = "My lesson"
+experiment = "compare"
+variants = ["baseline", "l1_velocity"]
+window = [2.0, 22.0]
+[scenario]
+duration = 22.0
+[thesis.mean_error_m]
+baseline = 0.233
++++
+# My lesson
+"""
+
+
+def broken_lesson(old: str, new: str):
+    """Parse :data:`LESSON` with ``old`` replaced by ``new``."""
+    return lambda: parse_lesson(LESSON.replace(old, new), "l.md")
+
+
 def mp(**kw):
     args = {"m": 0.43, "r_off": (0, 0, 0), "J": J0} | kw
     return MassProperties(**args)
@@ -205,6 +226,32 @@ CASES = {
         "trajectory.settle",
         "must be >= 0 s",
     ),
+    "lesson-unknown-key": (
+        broken_lesson("variants", "varients"),
+        "varients",
+        "unknown key for a 'compare' lesson",
+    ),
+    "lesson-window-reversed": (
+        broken_lesson("[2.0, 22.0]", "[22.0, 2.0]"),
+        "window",
+        "0 <= t0 < t1",
+    ),
+    "lesson-variants-empty": (
+        broken_lesson('["baseline", "l1_velocity"]', "[]"),
+        "variants",
+        "at least one controller",
+    ),
+    "lesson-variant-unknown": (
+        broken_lesson('"l1_velocity"', '"l1_velocty"'),
+        "l1_velocty",
+        "unknown controller",
+    ),
+    "lesson-thesis-not-a-number": (
+        broken_lesson("baseline = 0.233", 'baseline = "x"'),
+        "thesis.mean_error_m.baseline",
+        "are numbers",
+    ),
+    "duration-too-long": (lambda: Scenario(duration=1e9), "duration", "<= 3600 s"),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),
         "front matter",
@@ -247,3 +294,32 @@ def test_lessons_by_name_never_read_a_path(name):
     with pytest.raises(ParameterError, match="no such lesson"):
         load_lesson_by_name(name)
     assert load_lesson_by_name("step").name == "step"
+
+
+def test_the_sample_lesson_of_these_cases_is_valid():
+    assert parse_lesson(LESSON, "l.md").settings["variants"] == ["baseline", "l1_velocity"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["run", "tunning-contour"], "no such lesson or scenario; lessons: ["),
+        (["run", "hover-disturbance", "--csv", "x.csv"], "--csv = 'hover-disturbance': applies"),
+        (["run", "hover-step", "--quick"], "--quick = 'hover-step': applies to lessons"),
+        (["serve", "--port", "-1"], "--port = -1: must be a TCP port"),
+    ],
+)
+def test_cli_refuses_options_that_do_not_apply(argv, words, capsys):
+    from lab.cli import main
+
+    assert main(argv) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_cli_checks_the_output_folder_before_running(tmp_path, capsys):
+    from lab.cli import main
+
+    a_file = tmp_path / "taken"
+    a_file.write_text("")
+    assert main(["run", "load-limits", "--quick", "--out", str(a_file)]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err

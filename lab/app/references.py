@@ -108,7 +108,7 @@ class FigureEight(Reference):
 
 @functools.cache
 def _delivery_path() -> Reference:
-    return load_scenario("delivery").reference
+    return load_scenario("delivery-baseline").reference
 
 
 def make_reference(

@@ -27,6 +27,31 @@ from lab.model.errors import ParameterError
 
 MAX_LESSON_BYTES = 500_000
 
+#: keys every lesson may have at the top of its front matter
+COMMON_KEYS = ("name", "title", "experiment", "thesis", "notes")
+
+#: the other top-level keys each experiment reads (its module docstring says what they mean)
+EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
+    "compare": ("variants", "window", "quick_duration", "scenario", "sensitivity"),
+    "model": ("offset", "quick_duration", "steady_window", "trim_cases", "tumble", "tumble_drag"),
+    "load-limits": ("airframe", "n_points", "quick_n_points", "payloads", "vehicle"),
+    "observability": ("airframe", "cases", "n_points", "quick_n_points", "seed", "symbolic"),
+    "l1-basics": (
+        "cutoffs", "duration", "gammas", "noise_std", "quick_duration", "r_step_t", "rate",
+        "seed", "sigma", "sigma_t", "zoom",
+    ),
+    "ilc": (
+        "ilc", "initial_input_from_model", "iterations", "pendulum", "quick_iterations",
+        "quick_sets", "sets", "trajectory",
+    ),
+    "tuning-contour": ("grid", "quick_duration", "scenario", "window"),
+    "tuning-guideline": (
+        "L", "condition_points", "condition_range", "cutoffs", "designs", "onset_cutoffs",
+        "onset_ripple", "quick_condition_points", "quick_duration", "quick_onset_cutoffs",
+        "ripple_window", "scenario", "window",
+    ),
+}  # fmt: skip
+
 #: the lessons folder of the lab (override with L1LAB_LESSONS)
 LESSON_DIR = Path(os.environ.get("L1LAB_LESSONS", Path(__file__).resolve().parents[2] / "lessons"))
 
@@ -74,6 +99,7 @@ def parse_lesson(text: str, path: str | Path = "<lesson>") -> Lesson:
             raise LessonFileError(
                 str(path), key, "missing (a string is required in the front matter)"
             )
+    check_front_matter(settings, str(path))
     return Lesson(
         name=settings["name"],
         title=settings["title"],
@@ -82,6 +108,79 @@ def parse_lesson(text: str, path: str | Path = "<lesson>") -> Lesson:
         body="\n".join(lines[end + 1 :]).strip() + "\n",
         path=Path(path) if not isinstance(path, Path) else path,
     )
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and value == value
+
+
+def _numbers_only(where: str, value: object, path: str) -> None:
+    """The thesis's numbers: every leaf of a ``[thesis]`` table is a number."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _numbers_only(f"{where}.{k}", v, path)
+    elif not _number(value):
+        raise LessonFileError(path, f"{where} = {value!r}", "the thesis's values are numbers")
+
+
+def check_front_matter(settings: dict[str, Any], path: str = "<lesson>") -> None:
+    """Refuse front matter the experiment would misread: an unknown key (a typo is silently
+    ignored otherwise), an impossible metric window, an empty list of controllers.
+
+    Raises:
+        LessonFileError: naming the file, the key and the reason.
+    """
+    from lab.sim.scenario import CONTROLLERS
+
+    exp = settings.get("experiment")
+    if exp not in EXPERIMENT_KEYS:
+        raise LessonFileError(
+            path,
+            f"experiment = {exp!r}",
+            f"unknown experiment; choose from {sorted(EXPERIMENT_KEYS)}",
+        )
+    allowed = COMMON_KEYS + EXPERIMENT_KEYS[exp]
+    for key in settings:
+        if key not in allowed:
+            raise LessonFileError(
+                path, key, f"unknown key for a {exp!r} lesson; allowed: {sorted(allowed)}"
+            )
+    if "window" in settings:
+        w = settings["window"]
+        if not (isinstance(w, list) and len(w) == 2 and all(_number(v) for v in w)):
+            raise LessonFileError(path, f"window = {w!r}", "must be [t0, t1], two times in seconds")
+        if not 0.0 <= w[0] < w[1]:
+            raise LessonFileError(path, f"window = {w!r}", "must have 0 <= t0 < t1 [s]")
+    sizes = ("duration", "quick_duration", "quick_n_points", "quick_iterations", "quick_sets")
+    for key in (*sizes, "quick_condition_points", "iterations", "sets", "n_points"):
+        if key in settings and not (_number(settings[key]) and settings[key] > 0):
+            raise LessonFileError(path, f"{key} = {settings[key]!r}", "must be a number > 0")
+    if "variants" in settings:
+        v = settings["variants"]
+        if not isinstance(v, list) or not v:
+            raise LessonFileError(path, f"variants = {v!r}", "must list at least one controller")
+        for c in v:
+            if c not in CONTROLLERS:
+                raise LessonFileError(
+                    path, f"variants: {c!r}", f"unknown controller; choose from {list(CONTROLLERS)}"
+                )
+    if "thesis" in settings:
+        _numbers_only("thesis", settings["thesis"], path)
+    if "notes" in settings and not (
+        isinstance(settings["notes"], dict)
+        and all(isinstance(t, str) for t in settings["notes"].values())
+    ):
+        raise LessonFileError(path, "notes", 'must be a table of texts (key = "...")')
+    for i, item in enumerate(settings.get("sensitivity", [])):
+        extra = set(item) - {"name", "why", "onboard", "sensor"} if isinstance(item, dict) else {""}
+        if extra or not isinstance(item.get("name"), str):
+            raise LessonFileError(
+                path,
+                f"sensitivity[{i}]",
+                f"unknown key(s) {sorted(extra)}; a sensitivity has name, why, onboard, sensor"
+                if extra
+                else "needs a name",
+            )
 
 
 def available_lessons() -> list[str]:

@@ -149,7 +149,15 @@ def _run_on_dask(
         raise ParameterError(
             "scheduler", str(scheduler), "needs Dask: pip install -e '.[cluster]'"
         ) from None
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        from lab.model.errors import ParameterError
+
+        raise ParameterError(
+            "scheduler", str(scheduler), f"cannot reach the Dask scheduler ({exc})"
+        ) from None
+    with client:
         futures = client.map(_fly, jobs, pure=False)
         bar = _Progress(len(futures), progress)
         for _ in as_completed(futures):

@@ -25,6 +25,10 @@ from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
 #: controller stacks a scenario can name
+#: the longest flight [s]: the whole record (200 Hz, truth, sensors, commands, signals) is
+#: kept in memory, about 0.4 GB for an hour
+MAX_DURATION = 3600.0
+
 CONTROLLERS = (
     "baseline",
     "l1_velocity",
@@ -179,6 +183,12 @@ class Scenario:
             raise ParameterError("duration", self.duration, "must be a finite number of seconds")
         if self.duration <= 0:
             raise ParameterError("duration", self.duration, "must be > 0 s")
+        if self.duration > MAX_DURATION:
+            raise ParameterError(
+                "duration",
+                self.duration,
+                f"must be <= {MAX_DURATION:g} s (one hour: a flight's full record is kept)",
+            )
         if not math.isfinite(self.gravity) or self.gravity < 0:
             raise ParameterError("gravity", self.gravity, "must be a finite number >= 0")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

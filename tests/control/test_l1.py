@@ -134,7 +134,7 @@ def test_bad_l1_parameters_are_named(kwargs, name, words):
 @pytest.mark.parametrize("controller", ["l1_position", "l1_velocity", "l1_attitude"])
 def test_each_architecture_beats_the_baseline_after_the_clamp(controller):
     """63 g attached 0.17 m out on the aft-right leg at t = 2 s; mean error over 20 s."""
-    sc = load_scenario("hover-disturbance")
+    sc = load_scenario("hover-disturbance-baseline")
     base = simulate(sc).mean_position_error(2.0, 22.0)
     res = simulate(dataclasses.replace(sc, controller=controller))
     assert res.completed
