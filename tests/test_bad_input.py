@@ -323,3 +323,13 @@ def test_cli_checks_the_output_folder_before_running(tmp_path, capsys):
     a_file.write_text("")
     assert main(["run", "load-limits", "--quick", "--out", str(a_file)]) == 2
     assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_cli_prints_brackets_in_messages_as_text(tmp_path, capsys):
+    """A message's [t0, t1] is text, not terminal markup."""
+    from lab.cli import main
+
+    path = tmp_path / "mine.md"
+    path.write_text(LESSON.replace("[2.0, 22.0]", '"2-22"'))
+    assert main(["run", str(path)]) == 2
+    assert "must be [t0, t1], two times in seconds" in capsys.readouterr().err
