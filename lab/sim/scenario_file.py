@@ -291,7 +291,9 @@ def _events(r: _Reader, raw: object, airframe: Airframe) -> tuple:
         except ParameterError as exc:
             if isinstance(exc, ScenarioFileError):
                 raise
-            raise r.error(f"{name}.{exc.name.split('.')[-1]}", exc.value, exc.reason) from None
+            key = exc.name.split(".")[-1]
+            key = "position" if key == "leg" else key  # a leg is named by the position key
+            raise r.error(f"{name}.{key}", exc.value, exc.reason) from None
     return tuple(events)
 
 
