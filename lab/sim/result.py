@@ -112,8 +112,10 @@ class Result:
         return float(np.mean(3.0 * self.position_error()[sel] + u))
 
     def metrics(self, t0: float = 0.0, t1: float | None = None) -> dict[str, float]:
-        """The standard metrics over a window."""
+        """The standard metrics over a window [t0, t1] [s] (default: the whole flight)."""
+        end = self.t_final if t1 is None else min(t1, self.t_final)
         return {
+            "window_s": [float(t0), float(end)],
             "mean_error_m": self.mean_position_error(t0, t1),
             "cost_7_9": self.cost(t0, t1),
             "max_error_m": float(np.max(self.position_error()[self._window(t0, t1)]))
