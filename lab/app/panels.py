@@ -16,6 +16,7 @@ import viser
 import viser.uplot as U
 
 from lab.app.session import COLUMNS, PLOT_SPAN
+from lab.sim.result import signal_units
 
 #: points per plotted series
 PLOT_POINTS = 200
@@ -26,17 +27,6 @@ LIMIT_COLOR = "#888888"
 
 def _axes() -> tuple[U.Axis, U.Axis]:
     return (U.Axis(size=30), U.Axis(size=56))
-
-
-def signal_units(controller: str) -> tuple[str, ...]:
-    """Labels of the three L1 axes with their units for ``controller`` (empty for baseline)."""
-    if controller == "l1_attitude":
-        return ("phi [rad]", "theta [rad]", "vz [m/s]")
-    if controller == "l1_velocity":
-        return ("x [m/s]", "y [m/s]", "z [m/s]")
-    if controller == "l1_position":
-        return ("x [m]", "y [m]", "z [m]")
-    return ()
 
 
 class _Chart:

@@ -35,6 +35,18 @@ def signal_names(controller: str) -> tuple[str, ...]:
     return ()
 
 
+def signal_units(controller: str) -> tuple[str, ...]:
+    """The three L1 axes of ``controller`` with the units of their signals (sigma_hat, u,
+    y_hat, y_tilde, r are all in the units of the adapted output); empty for the baseline."""
+    if controller == "l1_attitude":
+        return ("phi [rad]", "theta [rad]", "vz [m/s]")
+    if controller == "l1_velocity":
+        return ("x [m/s]", "y [m/s]", "z [m/s]")
+    if controller == "l1_position":
+        return ("x [m]", "y [m]", "z [m]")
+    return ()
+
+
 @dataclass(frozen=True, eq=False)
 class Result:
     """A flown flight.

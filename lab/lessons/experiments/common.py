@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.style import color, label, subplots
 from lab.model.errors import ParameterError
-from lab.sim.result import Result
+from lab.sim.result import Result, signal_units
 from lab.sim.scenario import Scenario
 from lab.sim.scenario_file import scenario_from_data
 
@@ -60,9 +60,14 @@ def plot_signals(results: dict[str, Result], prefix: str, title: str) -> Figure:
     fig, axes = subplots(3, 1, figsize=(8, 6), sharex=True)
     for key, res in results.items():
         names = [n for n in res.signal_names if n.startswith(prefix + "_")]
+        units = signal_units(res.scenario.controller)
         for i, n in enumerate(names[:3]):
-            axes[i].plot(res.t, res.signal(n), color=color(key), label=f"{label(key)}: {n}", lw=1.2)
-    for ax in axes:
+            unit = units[i].split(" ", 1)[1] if i < len(units) else ""
+            axes[i].plot(
+                res.t, res.signal(n), color=color(key), label=f"{label(key)}: {n} {unit}", lw=1.2
+            )
+    for i, ax in enumerate(axes):
+        ax.set_ylabel(f"{prefix}, axis {i + 1}\n(units in the legend)", fontsize=8)
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=7)
     axes[0].set_title(title)
