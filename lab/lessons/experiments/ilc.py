@@ -303,7 +303,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         out.notes.append(
             f"{label(fw)}: {e[n_it - 1]:.3f} m at iteration {n_it}, {e[n_it]:.3f} m at "
             f"iteration {n_it + 1} with the pendulum (x{e[n_it] / e[n_it - 1]:.1f}, "
-            f"+{e[n_it] - e[n_it - 1]:.3f} m); replaying the learned input: "
+            f"{e[n_it] - e[n_it - 1]:+.3f} m); replaying the learned input: "
             f"{out.metrics['repeat_mean_m'][fw]:.3f} m"
         )
     out.notes.append(
