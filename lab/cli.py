@@ -157,8 +157,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    if not 0 < args.port < 65536:
-        raise ParameterError("--port", args.port, "must be a TCP port from 1 to 65535")
+    if not 0 <= args.port < 65536:
+        raise ParameterError(
+            "--port", args.port, "must be a TCP port from 1 to 65535 (or 0: any free port)"
+        )
     from lab.app.server import serve
 
     serve(host=args.host, port=args.port, lesson=args.lesson, presenter=args.presenter)
