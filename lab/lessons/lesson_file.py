@@ -67,6 +67,7 @@ class Lesson:
         settings: the front matter (experiment settings), as data.
         body: the lab sheet (Markdown).
         path: where it was read from.
+        front_matter: the front matter's TOML text, for locating keys in messages.
     """
 
     name: str
@@ -75,6 +76,7 @@ class Lesson:
     settings: dict[str, Any] = field(default_factory=dict)
     body: str = ""
     path: Path | None = None
+    front_matter: str = ""
 
 
 class LessonFileError(ParameterError):
@@ -107,6 +109,7 @@ def parse_lesson(text: str, path: str | Path = "<lesson>") -> Lesson:
         settings=settings,
         body="\n".join(lines[end + 1 :]).strip() + "\n",
         path=Path(path) if not isinstance(path, Path) else path,
+        front_matter="\n".join(lines[1:end]),
     )
 
 

@@ -76,26 +76,34 @@ _EVENT = {
 class _Reader:
     """Strict access to the parsed TOML with line numbers for messages."""
 
-    def __init__(self, path: str, text: str) -> None:
+    def __init__(self, path: str, text: str, table: str = "", line_offset: int = 0) -> None:
         self.path = path
         self.lines = text.splitlines()
+        self.table = table  # the scenario's own table in a larger file ("scenario" in a lesson)
+        self.line_offset = line_offset  # lines of the file before ``text``
 
     def line_of(self, dotted: str) -> int | None:
-        """Best-effort line of a key: its last path component after its table header."""
-        parts = dotted.replace("]", "").split(".")
+        """Best-effort line of a key: its last path component after its table header (the
+        [[events]] header of the i-th event for ``events[i].key``); None if not found."""
+        parts = dotted.split(".")
         key = re.sub(r"\[\d+\]", "", parts[-1])
-        table = [re.sub(r"\[\d+\]", "", p) for p in parts[:-1]]
+        tables = ([self.table] if self.table else []) + parts[:-1]
         start = 0
-        if table:
-            header = re.compile(r"^\s*\[\[?\s*" + re.escape(".".join(table)) + r"\s*\]\]?")
-            for i, line in enumerate(self.lines):
-                if header.match(line):
-                    start = i
-                    break
+        for depth in range(1, len(tables) + 1):
+            name = ".".join(re.sub(r"\[\d+\]", "", t) for t in tables[:depth])
+            index = re.search(r"\[(\d+)\]$", tables[depth - 1])
+            header = re.compile(r"^\s*\[\[?\s*" + re.escape(name) + r"\s*\]\]?\s*(#.*)?$")
+            hits = [i for i in range(start, len(self.lines)) if header.match(self.lines[i])]
+            k = int(index.group(1)) if index else 0
+            if len(hits) <= k:
+                return None  # the table was not written in the file (a default, or generated)
+            start = hits[k] + 1
         pat = re.compile(r"(^|[\s{,])" + re.escape(key) + r"\s*=")
         for i in range(start, len(self.lines)):
+            if re.match(r"^\s*\[", self.lines[i]):
+                break  # the next table: the key is not in this one
             if pat.search(self.lines[i]):
-                return i + 1
+                return i + 1 + self.line_offset
         return None
 
     def error(self, key: str, value: object, reason: str) -> ScenarioFileError:
@@ -351,9 +359,20 @@ def scenario_from_text(text: str, path: str = "<scenario>") -> Scenario:
     return scenario_from_data(data, path, text)
 
 
-def scenario_from_data(data: dict[str, Any], path: str = "<scenario>", text: str = "") -> Scenario:
-    """Build a scenario from parsed TOML data (``text``, if given, locates lines)."""
-    r = _Reader(path, text)
+def scenario_from_data(
+    data: dict[str, Any],
+    path: str = "<scenario>",
+    text: str = "",
+    table: str = "",
+    line_offset: int = 0,
+) -> Scenario:
+    """Build a scenario from parsed TOML data.
+
+    ``text``, if given, locates lines for messages; ``table`` names the scenario's table
+    when it sits inside a larger file (a lesson's ``[scenario]``), whose ``text`` starts
+    ``line_offset`` lines into the file.
+    """
+    r = _Reader(path, text, table, line_offset)
     r.check_keys(data, _TOP, "")
     if "duration" not in data:
         raise ScenarioFileError(

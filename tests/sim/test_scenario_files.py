@@ -91,6 +91,20 @@ def test_a_user_written_scenario_flies_to_its_last_waypoint():
         ("duration = 5\n[reference]\ntype = 'spiral'\n", "reference.type", 3, "unknown reference"),
         ("duration = 5\n[sensor]\nlatency = -0.1\n", "sensor.latency", 3, ">= 0"),
         ("duration = 5\nfoo = = 3\n", "file", 2, "not valid TOML"),
+        (  # the second event's duration, not the flight's (line 1)
+            "duration = 5\n[[events]]\ntype = 'push'\nt = 1.0\n"
+            "[[events]]\ntype = 'push'\nt = 2.0\nduration = -0.1\n",
+            "events[1].duration",
+            8,
+            "> 0 s",
+        ),
+        (
+            "duration = 5\n[[events]]\ntype = 'attach'\nt = 1.0\nmass = 0.05\n"
+            "position = 'aft_rigth'\n",
+            "events[0].position",
+            6,
+            "unknown attachment point",
+        ),
     ],
 )
 def test_scenario_file_mistakes_are_named(text, key, line, words):
@@ -167,3 +181,20 @@ def test_each_l1_architecture_flies_from_a_file(controller):
 def test_bad_l1_tables_are_named(text, words):
     with pytest.raises(ParameterError, match=words):
         scenario_from_text(text, "l1.toml")
+
+
+def test_a_lessons_scenario_mistake_names_the_lessons_file_and_line(tmp_path):
+    """Inside a lesson the scenario is the [scenario] table: lines count in the lesson file."""
+    from lab.lessons.experiments.common import lesson_scenario
+    from lab.lessons.lesson_file import load_lesson
+
+    text = (
+        '+++\nname = "mine"\ntitle = "Mine"\nexperiment = "compare"\nvariants = ["baseline"]\n'
+        "[scenario]\nduration = 5.0\nseed = -1\n+++\n# Mine\n"
+    )
+    path = tmp_path / "mine.md"
+    path.write_text(text)
+    with pytest.raises(ParameterError) as info:
+        lesson_scenario(load_lesson(path), quick=False)
+    assert isinstance(info.value, ScenarioFileError) and info.value.line == 8
+    assert f"{path} [scenario], line 8: seed = -1" in str(info.value)

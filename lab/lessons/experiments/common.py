@@ -25,7 +25,9 @@ def lesson_scenario(lesson: Lesson, quick: bool, key: str = "scenario") -> Scena
         data["duration"] = float(lesson.settings["quick_duration"])
         events = [e for e in data.get("events", []) if e.get("t", 0.0) <= data["duration"]]
         data["events"] = events
-    return scenario_from_data(data, f"{lesson.path}: [{key}]")
+    # line numbers count from the file's first line, the '+++' before the front matter
+    where = f"{lesson.path} [{key}]"
+    return scenario_from_data(data, where, lesson.front_matter, key, line_offset=1)
 
 
 def with_controller(sc: Scenario, controller: str) -> Scenario:
