@@ -76,7 +76,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"no such lesson or scenario; lessons: {available_lessons()}, "
             f"scenarios: {available_scenarios()} (or give a .md / .toml file)",
         )
-    for option, given in (("--out", args.out), ("--quick", args.quick)):
+    for option, given in (
+        ("--out", args.out),
+        ("--quick", args.quick),
+        ("--scheduler", args.scheduler),
+    ):
         if given:
             raise ParameterError(
                 option, args.target, "applies to lessons; a scenario writes --json PATH, --csv PATH"
@@ -127,7 +131,7 @@ def _run_lesson(args: argparse.Namespace) -> int:
         if any(p.suffix == ext for p in written)
     ]
     console.print(f"wrote {', '.join([*kinds, 'result.json'])} to {out}/")
-    if args.json:
+    if args.json and Path(args.json).resolve() != (out / "result.json").resolve():
         import shutil
 
         shutil.copy(out / "result.json", args.json)
@@ -145,7 +149,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
         sc = load_scenario(name)
         table.add_row(name, sc.controller, sc.description)
     console.print(table)
-    from lab.lessons.lesson_file import available_lessons, load_lesson
+    from lab.lessons.lesson_file import available_lessons, broken_lessons, load_lesson
 
     lessons = Table(title="lessons (l1lab run NAME [--out DIR] [--quick])")
     lessons.add_column("name")
@@ -153,6 +157,8 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for name in available_lessons():
         lessons.add_row(name, load_lesson(name).title)
     console.print(lessons)
+    for file, why in broken_lessons().items():
+        err_console.print(f"lesson file {escape(file)} is left out: {escape(why)}", highlight=False)
     return 0
 
 

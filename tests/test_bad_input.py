@@ -30,6 +30,9 @@ from lab.sim.scenario_file import load_scenario, scenario_from_text
 from lab.sim.sensors import SensorParams
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "bad-input.md"
+LESSON_DIR_FILES = {
+    p.name[:2]: p for p in (Path(__file__).resolve().parents[1] / "lessons").glob("*.md")
+}
 J0 = np.diag([2.24e-3, 2.99e-3, 4.8e-3])
 
 
@@ -333,3 +336,26 @@ def test_cli_prints_brackets_in_messages_as_text(tmp_path, capsys):
     path.write_text(LESSON.replace("[2.0, 22.0]", '"2-22"'))
     assert main(["run", str(path)]) == 2
     assert "must be [t0, t1], two times in seconds" in capsys.readouterr().err
+
+
+def test_one_broken_lesson_file_leaves_the_others_available(tmp_path, monkeypatch):
+    """A teacher's typo in one file of the lessons folder hides only that file, and says why."""
+    import shutil
+
+    from lab.lessons import lesson_file
+
+    for f in lesson_file.LESSON_DIR.glob("*.md"):
+        shutil.copy(f, tmp_path / f.name)
+    broken = next(tmp_path.glob("05-*.md"))
+    broken.write_text(broken.read_text().replace("variants", "varients", 1))
+    monkeypatch.setattr(lesson_file, "LESSON_DIR", tmp_path)
+    names = lesson_file.available_lessons()
+    assert "step" not in names and "hover-disturbance" in names and len(names) == 9
+    assert "varients" in lesson_file.broken_lessons()[broken.name]
+    assert lesson_file.load_lesson_by_name("ilc").name == "ilc"
+
+
+def test_every_documented_option_of_a_lesson_is_accepted():
+    """Keys the lesson sheets tell students to set in a copy (uncommented) are allowed."""
+    text = (LESSON_DIR_FILES["04"]).read_text().replace("# plant_pole = 2.1", "plant_pole = 4.0")
+    assert parse_lesson(text, "copy.md").settings["plant_pole"] == 4.0

@@ -113,7 +113,8 @@ def compare_table(lesson: Lesson, flights: Mapping[str, Flight], quick: bool) ->
 
 
 def compare_notes(lesson: Lesson, flights: Mapping[str, Flight], quick: bool) -> list[str]:
-    """The ranking note of the headless lesson (and the lesson's explanation if it differs)."""
+    """The notes of the headless lesson: the ranking (and the lesson's explanation if it
+    differs from the thesis's), then the lesson's other notes."""
     first = next(iter(flights.values()))
     t0, t1 = window(lesson, first.scenario)
     thesis = lesson.settings.get("thesis", {}).get("mean_error_m", {})
@@ -123,13 +124,15 @@ def compare_notes(lesson: Lesson, flights: Mapping[str, Flight], quick: bool) ->
             "Quick run: the flights are shorter than the thesis's 20 s window, so the lab's "
             "numbers are not comparable one to one."
         )
+    texts = dict(lesson.settings.get("notes", {}))
+    order_differs = texts.pop("order_differs", None)
     if thesis:
         errors = {k: f.result().mean_position_error(t0, t1) for k, f in flights.items()}
         note = ordering_note("mean position error", errors, thesis)
         notes.append(note)
-        extra = lesson.settings.get("notes", {}).get("order_differs")
-        if extra and "the thesis ranks" in note:
-            notes.append(" ".join(str(extra).split()))
+        if order_differs and "the thesis ranks" in note:
+            notes.append(" ".join(str(order_differs).split()))
+    notes.extend(" ".join(str(text).split()) for text in texts.values())  # as headless
     return notes
 
 

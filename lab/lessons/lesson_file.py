@@ -37,8 +37,8 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
     "load-limits": ("airframe", "n_points", "quick_n_points", "payloads", "vehicle"),
     "observability": ("airframe", "cases", "n_points", "quick_n_points", "seed", "symbolic"),
     "l1-basics": (
-        "cutoffs", "duration", "gammas", "noise_std", "quick_duration", "r_step_t", "rate",
-        "seed", "sigma", "sigma_t", "zoom",
+        "cutoffs", "duration", "gammas", "noise_std", "plant_pole", "quick_duration", "r_step_t",
+        "rate", "seed", "sigma", "sigma_t", "zoom",
     ),
     "ilc": (
         "ilc", "initial_input_from_model", "iterations", "pendulum", "quick_iterations",
@@ -186,9 +186,34 @@ def check_front_matter(settings: dict[str, Any], path: str = "<lesson>") -> None
             )
 
 
+def _course_files() -> list[Path]:
+    return [p for p in sorted(LESSON_DIR.glob("*.md")) if p.name[0].isdigit()]
+
+
 def available_lessons() -> list[str]:
-    """Names of the lessons in the lessons folder, in course order."""
-    return [load_lesson(p).name for p in sorted(LESSON_DIR.glob("*.md")) if p.name[0].isdigit()]
+    """Names of the readable lessons in the lessons folder, in course order.
+
+    A file with a mistake is left out (one teacher's typo must not hide every lesson);
+    :func:`broken_lessons` says which and why.
+    """
+    names = []
+    for p in _course_files():
+        try:
+            names.append(load_lesson(p).name)
+        except ParameterError:
+            continue
+    return names
+
+
+def broken_lessons() -> dict[str, str]:
+    """Lesson files of the lessons folder that cannot be read, with the reason."""
+    out = {}
+    for p in _course_files():
+        try:
+            load_lesson(p)
+        except ParameterError as exc:
+            out[p.name] = str(exc)
+    return out
 
 
 def find_lesson(name_or_path: str | Path) -> Path | None:

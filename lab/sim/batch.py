@@ -151,7 +151,7 @@ def _run_on_dask(
         ) from None
     try:
         client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError) as exc:
         from lab.model.errors import ParameterError
 
         raise ParameterError(

@@ -6,7 +6,7 @@ import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -123,7 +123,7 @@ class Result:
             u = np.linalg.norm(self.cmd[sel], axis=1)
         return float(np.mean(3.0 * self.position_error()[sel] + u))
 
-    def metrics(self, t0: float = 0.0, t1: float | None = None) -> dict[str, float]:
+    def metrics(self, t0: float = 0.0, t1: float | None = None) -> dict[str, Any]:
         """The standard metrics over a window [t0, t1] [s] (default: the whole flight)."""
         end = self.t_final if t1 is None else min(t1, self.t_final)
         return {

@@ -24,11 +24,11 @@ from lab.sim.events import Attach, Detach, Event, Hang, Push
 from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
-#: controller stacks a scenario can name
 #: the longest flight [s]: the whole record (200 Hz, truth, sensors, commands, signals) is
 #: kept in memory, about 0.4 GB for an hour
 MAX_DURATION = 3600.0
 
+#: controller stacks a scenario can name
 CONTROLLERS = (
     "baseline",
     "l1_velocity",

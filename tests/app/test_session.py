@@ -166,6 +166,16 @@ def test_a_compare_lesson_flies_to_its_table() -> None:
     assert s.lesson is None and not s.ghosts
 
 
+def test_the_browser_shows_a_compare_lessons_notes_as_the_headless_run_does() -> None:
+    """Lesson 7 has no thesis numbers; its note on where the lab differs still appears."""
+    s = FlightSession()
+    s.speed = 4.0
+    s.start_lesson(load_lesson("delivery"), quick=True)
+    fly(s, 2.0)
+    assert s.lesson is not None and s.lesson.done
+    assert "Where the lab differs from the thesis: Fig. 7.5" in s.lesson.results
+
+
 def test_a_lesson_can_fly_my_vehicle() -> None:
     s = FlightSession()
     s.attach("clamp", 0.063, s.airframe.leg("aft_right"))
