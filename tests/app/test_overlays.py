@@ -1,0 +1,48 @@
+"""The vehicle's overlays in the scene: what each frame assigns, and only when it changes."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import viser
+
+from lab.app.overlays import SATURATED_COLOR, THRUST_COLOR, VehicleOverlays
+from lab.app.scene import load_geometry
+from lab.model.airframe import load_airframe
+from lab.model.pendulum import SuspendedPayload
+
+
+@pytest.fixture(scope="module")
+def overlays() -> Iterator[VehicleOverlays]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    rotor = load_airframe().rotor
+    yield VehicleOverlays(server.scene, load_geometry(), rotor.F_min, rotor.F_max)
+    server.stop()
+
+
+def test_thrust_arrows_turn_red_at_a_limit_and_back(overlays: VehicleOverlays) -> None:
+    hover = np.full(4, 1.05)
+    overlays.set_thrust(hover)
+    assert np.all(overlays.thrust.colors == np.array(THRUST_COLOR, dtype=np.uint8))
+    at_limit = hover.copy()
+    at_limit[2] = overlays.F_max
+    overlays.set_thrust(at_limit)
+    assert np.all(overlays.thrust.colors[2] == np.array(SATURATED_COLOR, dtype=np.uint8))
+    assert np.all(overlays.thrust.colors[0] == np.array(THRUST_COLOR, dtype=np.uint8))
+    overlays.set_thrust(hover)
+    assert np.all(overlays.thrust.colors == np.array(THRUST_COLOR, dtype=np.uint8))
+
+
+def test_the_bob_shows_while_it_hangs_and_hides_when_it_is_gone(overlays: VehicleOverlays) -> None:
+    overlays.set_pendulum(None, np.zeros(12))
+    assert not overlays.bob.visible and not overlays.string.visible
+    bob = SuspendedPayload(0.05, 0.55, load_airframe().leg("back_left"))
+    x = np.zeros(18)
+    x[2], x[12:15] = 1.0, (-0.1, 0.1, 0.4)
+    overlays.set_pendulum(bob, x)
+    assert overlays.bob.visible and overlays.string.visible
+    assert overlays.bob.position == pytest.approx((-0.1, 0.1, 0.4))
+    overlays.set_pendulum(None, np.zeros(12))
+    assert not overlays.bob.visible and not overlays.string.visible
