@@ -113,8 +113,6 @@ def _run_lesson(args: argparse.Namespace) -> int:
     from lab.lessons.runner import print_result, run_lesson
 
     if args.scheduler:
-        import os
-
         os.environ["L1LAB_SCHEDULER"] = args.scheduler
     from lab.lessons.lesson_file import load_lesson
 

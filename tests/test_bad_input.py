@@ -359,3 +359,10 @@ def test_every_documented_option_of_a_lesson_is_accepted():
     """Keys the lesson sheets tell students to set in a copy (uncommented) are allowed."""
     text = (LESSON_DIR_FILES["04"]).read_text().replace("# plant_pole = 2.1", "plant_pole = 4.0")
     assert parse_lesson(text, "copy.md").settings["plant_pole"] == 4.0
+
+
+def test_the_front_matter_check_knows_every_experiment():
+    from lab.lessons.experiments import EXPERIMENTS
+    from lab.lessons.lesson_file import EXPERIMENT_KEYS
+
+    assert set(EXPERIMENT_KEYS) == set(EXPERIMENTS)

@@ -229,7 +229,7 @@ class LessonTab:
     def _make_chart(self, replay: Replay) -> None:
         """The values of a replay's steps (e.g. the error per ILC iteration) as a chart; it
         shows every step until the replay plays, then grows with it."""
-        variants = list(dict.fromkeys(k for st in replay.steps for k in st.values))
+        variants = replay.variants
         if not variants:
             return
         n = len(replay.steps)
@@ -259,9 +259,8 @@ class LessonTab:
 
     def _chart_data(self, replay: Replay, upto: int) -> tuple[np.ndarray, ...]:
         steps = replay.steps[: max(upto, 1)]
-        variants = list(dict.fromkeys(k for st in replay.steps for k in st.values))
         x = np.arange(1, len(steps) + 1, dtype=float)
-        return (x, *[np.array([st.values.get(k, np.nan) for st in steps]) for k in variants])
+        return (x, *[np.array([st.values.get(k, np.nan) for st in steps]) for k in replay.variants])
 
     def _clear_chart(self) -> None:
         if self._chart is not None:

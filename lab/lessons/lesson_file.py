@@ -52,6 +52,9 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
     ),
 }  # fmt: skip
 
+#: the scenario tables a compare lesson's ``[[sensitivity]]`` item may override
+SENSITIVITY_TABLES = ("onboard", "sensor")
+
 #: the lessons folder of the lab (override with L1LAB_LESSONS)
 LESSON_DIR = Path(os.environ.get("L1LAB_LESSONS", Path(__file__).resolve().parents[2] / "lessons"))
 
@@ -154,8 +157,10 @@ def check_front_matter(settings: dict[str, Any], path: str = "<lesson>") -> None
             raise LessonFileError(path, f"window = {w!r}", "must be [t0, t1], two times in seconds")
         if not 0.0 <= w[0] < w[1]:
             raise LessonFileError(path, f"window = {w!r}", "must have 0 <= t0 < t1 [s]")
-    sizes = ("duration", "quick_duration", "quick_n_points", "quick_iterations", "quick_sets")
-    for key in (*sizes, "quick_condition_points", "iterations", "sets", "n_points"):
+    for key in (
+        "duration", "quick_duration", "iterations", "quick_iterations", "sets", "quick_sets",
+        "n_points", "quick_n_points", "quick_condition_points",
+    ):  # fmt: skip
         if key in settings and not (_number(settings[key]) and settings[key] > 0):
             raise LessonFileError(path, f"{key} = {settings[key]!r}", "must be a number > 0")
     if "variants" in settings:
@@ -174,13 +179,14 @@ def check_front_matter(settings: dict[str, Any], path: str = "<lesson>") -> None
         and all(isinstance(t, str) for t in settings["notes"].values())
     ):
         raise LessonFileError(path, "notes", 'must be a table of texts (key = "...")')
+    keys = ("name", "why", *SENSITIVITY_TABLES)
     for i, item in enumerate(settings.get("sensitivity", [])):
-        extra = set(item) - {"name", "why", "onboard", "sensor"} if isinstance(item, dict) else {""}
+        extra = set(item) - set(keys) if isinstance(item, dict) else {""}
         if extra or not isinstance(item.get("name"), str):
             raise LessonFileError(
                 path,
                 f"sensitivity[{i}]",
-                f"unknown key(s) {sorted(extra)}; a sensitivity has name, why, onboard, sensor"
+                f"unknown key(s) {sorted(extra)}; a sensitivity has {', '.join(keys)}"
                 if extra
                 else "needs a name",
             )

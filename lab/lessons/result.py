@@ -113,6 +113,11 @@ class Replay:
         )
         return cls(title, steps)
 
+    @property
+    def variants(self) -> list[str]:
+        """The variants that carry values, in order of first appearance."""
+        return list(dict.fromkeys(k for st in self.steps for k in st.values))
+
     def summary(self) -> dict[str, Any]:
         return {
             "title": self.title,

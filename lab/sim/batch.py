@@ -73,6 +73,11 @@ def _worker_init() -> None:
     threadpool_limits(1)
 
 
+def _load_compiled() -> None:
+    """Load the compiled loop in this process (a 10 ms flight), so forked workers inherit it."""
+    simulate(Scenario(duration=0.01))
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
     """A pool of forked workers that inherit the compiled loop."""
     return ProcessPoolExecutor(
@@ -126,7 +131,7 @@ def run_many(
                 out.append(_fly(job))
                 bar.update()
             return out
-        simulate(scenarios[0])  # make sure the compiled loop is loaded before forking
+        _load_compiled()
         with _pool(min(workers, len(jobs))) as pool:
             out = []
             chunk = max(1, len(jobs) // (4 * workers))
@@ -192,7 +197,7 @@ def run_jobs(
                 out.append(_call(job))
                 bar.update()
             return out
-        simulate(Scenario(duration=0.01))  # load the compiled loop once, before forking
+        _load_compiled()
         with _pool(min(workers, len(jobs))) as pool:
             out = []
             for r in pool.map(_call, jobs):

@@ -229,7 +229,7 @@ class Settled(Reference):
         hovering = t < self.settle
         out[hovering, 3:6] = 0.0
         if self.hover is not None:
-            out[hovering, :3] = _point("reference.hover", self.hover)
+            out[hovering, :3] = np.asarray(self.hover, dtype=float)  # checked on construction
         return out
 
     def describe(self) -> dict[str, object]:

@@ -34,7 +34,7 @@ from lab.lessons.experiments.common import (
     window,
     with_controller,
 )
-from lab.lessons.lesson_file import Lesson
+from lab.lessons.lesson_file import SENSITIVITY_TABLES, Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import label
 from lab.sim.batch import run_many
@@ -44,10 +44,6 @@ def scenarios(lesson: Lesson, quick: bool = False) -> dict[str, object]:
     """The flights of the lesson, by controller (the browser flies these side by side)."""
     base = lesson_scenario(lesson, quick)
     return {v: with_controller(base, v) for v in lesson.settings.get("variants", ["baseline"])}
-
-
-#: scenario tables a sensitivity may override
-SENSITIVITY_TABLES = ("onboard", "sensor")
 
 
 def sensitivity_scenarios(lesson: Lesson, quick: bool = False) -> dict[str, dict[str, object]]:

@@ -86,19 +86,19 @@ class Protocol:
     settle: float
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.settle) or self.settle < 0:
+        s = self.settle
+        if isinstance(s, bool) or not isinstance(s, int | float):
+            raise ParameterError("trajectory.settle", s, "must be a number of seconds")
+        if not math.isfinite(s) or s < 0:
             raise ParameterError(
-                "trajectory.settle", self.settle, "the hover before each iteration must be >= 0 s"
+                "trajectory.settle", s, "the hover before each iteration must be >= 0 s"
             )
 
 
 def protocol(settings: dict) -> Protocol:
     """The lesson's iteration protocol: the figure-eight and the settling hover."""
     goal, duration = figure_eight(settings)
-    settle = settings.get("trajectory", {}).get("settle", 10.0)
-    if isinstance(settle, bool) or not isinstance(settle, int | float):
-        raise ParameterError("trajectory.settle", settle, "must be a number of seconds")
-    return Protocol(goal, duration, float(settle))
+    return Protocol(goal, duration, settings.get("trajectory", {}).get("settle", 10.0))
 
 
 def figure_eight(settings: dict) -> tuple[Path, float]:
