@@ -274,6 +274,14 @@ def test_bad_input_is_refused_with_name_and_reason(case):
     assert words in text, (case, text)
 
 
+def test_an_unhoverable_vehicle_is_described_in_numbers_not_as_an_object():
+    with pytest.raises(ParameterError) as info:
+        require_hover(MassProperties.from_cg_inertia(1.2, (0.03, 0, 0), J0), load_airframe().rotor)
+    text = str(info.value)
+    assert text.startswith("this vehicle (1.2 kg) cannot hover: rotor")
+    assert "MassProperties" not in text and "array(" not in text
+
+
 def test_docs_table_lists_every_case():
     rows = re.findall(r"^\| `([a-z0-9-]+)` \|", DOCS.read_text(), flags=re.M)
     assert sorted(rows) == sorted(CASES)

@@ -69,7 +69,8 @@ def hover_trim(mass: MassProperties, rotor: Rotor, gravity: float = G_EARTH) -> 
         worst = int(np.argmin(np.minimum(lo, hi)))
         side = "above the maximum" if hi[worst] < lo[worst] else "below the minimum"
         msg = (
-            f"this vehicle cannot hover: rotor {worst + 1} would need {forces[worst]:.3g} N, "
+            f"this vehicle ({mass.m:.3g} kg) cannot hover: rotor {worst + 1} would need "
+            f"{forces[worst]:.3g} N, "
             f"{abs(margin):.3g} N {side} thrust of one rotor "
             f"([{rotor.F_min:.3g}, {rotor.F_max:.3g}] N); the mass is too large or the CG "
             f"({np.round(mass.r_off, 3).tolist()} m) too far from the centre"

@@ -25,7 +25,15 @@ class MassPropertiesError(ParameterError):
 
 
 class InfeasibleHoverError(ParameterError):
-    """A vehicle whose rotors cannot hold it in hover (too heavy, or CG too far out)."""
+    """A vehicle whose rotors cannot hold it in hover (too heavy, or CG too far out).
+
+    Its message is the reason alone: the reason names the vehicle's numbers (mass, CG, the
+    rotor that runs out of thrust), which reads better than the value, a whole set of mass
+    properties.
+    """
+
+    def __str__(self) -> str:
+        return self.reason
 
 
 def _short(value: object) -> str:
