@@ -24,8 +24,8 @@ from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.events import Push
-from lab.sim.reference import Steps, Waypoints
-from lab.sim.scenario import Rates, Scenario
+from lab.sim.reference import Hold, Steps, Waypoints
+from lab.sim.scenario import FlightVolume, Rates, Scenario
 from lab.sim.scenario_file import load_scenario, scenario_from_text
 from lab.sim.sensors import SensorParams
 
@@ -166,6 +166,18 @@ CASES = {
         lambda: Waypoints((0.0, 2.0, 1.0), ((0, 0, 1),) * 3),
         "reference.times",
         "increase",
+    ),
+    "reference-below-the-floor": (
+        lambda: FlightVolume().require_reachable(Hold((0.0, 0.0, -3.0))),
+        "reference",
+        "below the floor",
+    ),
+    "reference-outside-the-room": (
+        lambda: FlightVolume(xy_max=4.0).require_reachable(
+            Steps((0.0, 0.0, 1.0), (2.0,), ((5.0, 0.0, 1.0),))
+        ),
+        "reference",
+        "2 s from now it would be outside the room",
     ),
     "reference-position-nan": (
         lambda: Steps((0, 0, float("nan"))).sample(np.zeros(1)),

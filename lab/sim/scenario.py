@@ -88,6 +88,12 @@ class Rates:
         return round(n)
 
 
+#: how far ahead a reference is checked against the flight volume [s]
+REFERENCE_HORIZON = 60.0
+#: how far inside the flight volume a reference must stay [m]: the hull and an overshoot
+REFERENCE_CLEARANCE = 0.2
+
+
 @dataclass(frozen=True)
 class FlightVolume:
     """Where a flight may go before it is stopped, and what counts as lost control.
@@ -112,6 +118,50 @@ class FlightVolume:
         return np.array(
             [self.ground_z, self.xy_max, self.z_max, self.speed_max, self.rate_max, self.pitch_max]
         )
+
+    def require_reachable(
+        self,
+        reference: Reference,
+        t0: float = 0.0,
+        horizon: float = REFERENCE_HORIZON,
+        clearance: float = REFERENCE_CLEARANCE,
+    ) -> None:
+        """Refuse a reference that leads the vehicle out of this volume.
+
+        The reference is sampled every 50 ms over ``[t0, t0 + horizon]`` [s]; every desired
+        position must lie ``clearance`` [m] inside the volume (above the floor, below the
+        ceiling, within the safety net), or the vehicle following it would stop there.
+
+        Raises:
+            ParameterError: naming the first point that cannot be reached, when and why.
+        """
+        t = t0 + np.arange(0.0, horizon + 1e-9, 0.05)
+        p = reference.sample(t)[:, :3]
+        checks = (
+            (
+                p[:, 2] < self.ground_z + clearance,
+                f"below the floor: z must stay {clearance:g} m above the floor at "
+                f"z = {self.ground_z:g} m",
+            ),
+            (
+                p[:, 2] > self.z_max - clearance,
+                f"above the ceiling: z must stay {clearance:g} m below the ceiling at "
+                f"z = {self.z_max:g} m",
+            ),
+            (
+                np.max(np.abs(p[:, :2]), axis=1) > self.xy_max - clearance,
+                f"outside the room: x and y must stay {clearance:g} m inside the safety net "
+                f"at +-{self.xy_max:g} m",
+            ),
+        )
+        for bad, why in checks:
+            if np.any(bad):
+                k = int(np.argmax(bad))
+                raise ParameterError(
+                    "reference",
+                    [round(float(v), 3) for v in p[k]],
+                    f"the vehicle cannot get there, {t[k] - t0:.3g} s from now it would be {why}",
+                )
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,9 @@ import pytest
 from lab.lessons.result import Track
 from lab.model.errors import ParameterError
 from lab.sim.flight import simulate
-from lab.sim.reference import Path, Reference, Settled
-from lab.sim.scenario import Scenario
+from lab.sim.reference import Hold, Path, Reference, Settled, Steps
+from lab.sim.scenario import FlightVolume, Scenario
+from lab.sim.scenario_file import load_scenario
 
 LINE = Path((0.0, 4.0), ((0.0, 0.0, 1.0), (2.0, -1.0, 1.5)))
 
@@ -76,3 +77,14 @@ def test_a_track_after_the_hover_starts_its_clock_when_the_run_starts():
     assert np.linalg.norm(res.x[k, :3] - res.x[np.searchsorted(res.t, 4.0), :3]) > 0.1
     assert np.allclose(pose2[:3], res.x[k, :3], atol=1e-6)
     assert np.allclose(ref2, LINE.sample(np.array([2.0]))[0, :3])
+
+
+def test_references_inside_the_room_are_reachable_and_the_first_point_outside_is_named():
+    room = FlightVolume(xy_max=4.0, z_max=5.0)
+    room.require_reachable(Hold((0.0, 0.0, 0.2)))  # exactly the clearance above the floor
+    room.require_reachable(load_scenario("delivery-baseline").reference)
+    later = Steps((0.0, 0.0, 1.0), (3.0,), ((0.0, 0.0, 4.9),))
+    with pytest.raises(ParameterError, match="3 s from now it would be above the ceiling") as e:
+        room.require_reachable(later, t0=0.0)
+    assert e.value.value == [0.0, 0.0, 4.9]
+    room.require_reachable(later, t0=0.0, horizon=2.9)  # the step lies beyond the horizon
