@@ -287,8 +287,12 @@ class Flight:
         """The rigid payloads attached now, by name (a copy)."""
         return {n: p for n, p in self._attached.items() if n in self.payloads}
 
-    def detach(self, name: str) -> None:
-        """Drop the attached or hanging payload ``name`` now."""
+    def detach(self, name: str, check_hover: bool = False) -> None:
+        """Drop the attached or hanging payload ``name`` now.
+
+        With ``check_hover`` a drop that leaves a vehicle the rotors cannot hold (a payload
+        that balanced an offset CG) is refused, and the payload stays on.
+        """
         ph = self.phase_info[int(self.clock[K.CLK_PHASE])]
         if name not in ph.payloads:
             raise ParameterError(
@@ -296,12 +300,13 @@ class Flight:
             )
         names = tuple(n for n in ph.payloads if n != name)
         if ph.pendulum is not None and ph.pendulum.name == name:
-            self._replace_phase(ph.mass, None, names, False)
+            self._replace_phase(ph.mass, None, names, check_hover)
             return
-        payload = self._attached.pop(name, None)
+        payload = self._attached.get(name)
         if payload is None:
             raise ParameterError("payload", name, "was attached by a scheduled event; wait for it")
-        self._replace_phase(ph.mass.without_payload(payload), ph.pendulum, names, False)
+        self._replace_phase(ph.mass.without_payload(payload), ph.pendulum, names, check_hover)
+        del self._attached[name]
 
     def push(self, force_I: np.ndarray, torque_B: np.ndarray | None = None,
              duration: float = 0.1) -> None:  # fmt: skip

@@ -67,3 +67,24 @@ def test_hang_a_pendulum_push_and_switch_controller(flight, ardrone):
     flight.advance(8.0)
     assert flight.running
     assert np.linalg.norm(flight.x[:3] - [0.5, 0.0, 1.2]) < 0.4
+
+
+def test_a_drop_that_leaves_an_unhoverable_vehicle_can_be_refused(ardrone):
+    """Two masses aft balance a CG 10 cm forward; dropping both leaves a vehicle the rotors
+    cannot hold. Checked, the last drop is refused and the flight keeps its payload."""
+    bare = MassProperties.from_cg_inertia(0.429, (0.10, 0.0, 0.0), ardrone.mass.J_cg)
+    masses = [RigidPayload(0.1, (-0.1, 0.0, 0.0), name=f"m{i}") for i in (1, 2)]
+    sc = Scenario(
+        controller="l1_velocity", reference=Hold((0, 0, 1)), duration=60.0, truth_mass=bare
+    )
+    f = Flight(sc, check_hover=False)
+    for p in masses:
+        f.attach(p)  # with them on, the vehicle hovers
+    f.detach("m1", check_hover=True)  # with one left it still does
+    before = f.phases.copy()
+    with pytest.raises(InfeasibleHoverError, match="cannot hover"):
+        f.detach("m2", check_hover=True)
+    assert f.payloads == ("m2",) and np.array_equal(f.phases, before)
+    assert set(f.attached) == {"m2"}
+    f.detach("m2")  # unchecked (a drop in a crash demo) it goes
+    assert f.payloads == ()
