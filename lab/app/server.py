@@ -75,6 +75,7 @@ class LabApp:
         shared: the presented session, or None.
         frames: display ticks so far.
         error: the exception that ended the display thread, or None.
+        failures: sessions whose flight or drawing raised and that were given a fresh flight.
     """
 
     def __init__(
@@ -109,6 +110,8 @@ class LabApp:
         self.presenter_id: int | None = None
         self.frames = 0
         self.error: Exception | None = None
+        #: flights or drawings that failed and were reset (each one logged)
+        self.failures = 0
         self._stop_event = threading.Event()
 
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
@@ -248,6 +251,17 @@ class LabApp:
             view.fly.show_mode(text, presenting)
 
     # ------------------------------------------------------------------ display thread
+    def _failed(self, session: FlightSession, title: str, exc: Exception) -> None:
+        """A session's flight or drawing raised: log it, and give that session (only) a
+        fresh flight and its browsers a message. The other browsers fly on."""
+        traceback.print_exc()
+        self.failures += 1
+        try:
+            session.recover(title, f"The lab hit an error ({type(exc).__name__}: {exc}).")
+        except Exception:  # not even a fresh flight: stop this one, keep the others
+            traceback.print_exc()
+            session.playing = False
+
     def _run(self) -> None:
         try:
             self._loop()
@@ -268,15 +282,18 @@ class LabApp:
                 if self.shared is not None:
                     sessions[id(self.shared)] = self.shared
             for s in sessions.values():
-                s.advance(elapsed, now)
+                try:
+                    s.advance(elapsed, now)
+                except Exception as exc:  # one flight's failure must not stop the others
+                    self._failed(s, "The flight failed", exc)
             for view in views:
                 # browsers take turns at the slower redraw, so that no tick carries them all
                 plot = (self.frames + view.client.client_id) % PLOT_EVERY == 0
                 try:
                     view.refresh(self.frames, plot)
-                except Exception:
+                except Exception as exc:
                     if not view.closed:
-                        traceback.print_exc()
+                        self._failed(view.session, "Drawing the flight failed", exc)
             self.frames += 1
             next_tick += period
             delay = next_tick - time.perf_counter()

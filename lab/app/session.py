@@ -44,7 +44,7 @@ from lab.sim.flight import Flight
 from lab.sim.kernel import STOP_REASONS
 from lab.sim.reference import Hold
 from lab.sim.result import signal_names
-from lab.sim.scenario import Scenario
+from lab.sim.scenario import FlightVolume, Scenario
 
 #: the controllers the GUI offers (lab.sim.scenario.CONTROLLERS without the test stacks)
 LIVE_CONTROLLERS = ("baseline", "l1_velocity", "l1_position", "l1_attitude")
@@ -61,6 +61,8 @@ HISTORY_CAPACITY = 2400
 MAX_CATCH_UP = 0.1
 #: how long a crashed flight shows why before it restarts [s]
 RESTART_DELAY = 2.0
+#: the room of a live flight: the drawn floor (8 m x 8 m) and a 4 m ceiling
+LIVE_ROOM = FlightVolume(ground_z=0.0, xy_max=4.0, z_max=4.0)
 #: ghost positions kept for their trails (one per display tick)
 GHOST_TRAIL = 300
 #: pause between two replayed flights [s] (simulated)
@@ -81,6 +83,7 @@ def live_scenario(controller: str = "l1_velocity") -> Scenario:
         controller=controller,
         reference=Hold((0.0, 0.0, 1.0)),
         duration=LIVE_DURATION,
+        volume=LIVE_ROOM,
         description="Free flight: hover at 1 m; change the vehicle, the controller, the tuning.",
     )
 
@@ -212,6 +215,10 @@ class FlightSession:
         self.settings_epoch = 0
         self.settings_source: object = None
         self.resets = 0
+        #: a message for the browsers showing this session (what went wrong, what was done);
+        #: ``notice_epoch`` counts them so that each browser shows each one once
+        self.notice: tuple[str, str] = ("", "")
+        self.notice_epoch = 0
         self.last_stop_reason: str | None = None
         self._stopped_since: float | None = None
         self._debt = 0.0
@@ -317,14 +324,14 @@ class FlightSession:
         with self.lock:
             self.playing = True
             self._debt = 0.0
-            self._changed()
+            self._changed(settings=False)
 
     def pause(self) -> None:
         """Freeze simulated time."""
         with self.lock:
             self.playing = False
             self._debt = 0.0
-            self._changed()
+            self._changed(settings=False)
 
     def set_speed(self, speed: float, source: object = None) -> None:
         """Simulated seconds per wall-clock second, one of :data:`SPEEDS`."""
@@ -335,26 +342,79 @@ class FlightSession:
             self._changed(source)
 
     def reset(self) -> None:
-        """Back to t = 0: the free flight with the current settings, or the lesson again."""
+        """Back to t = 0: the free flight with the current settings, or the lesson again.
+
+        Always ends in a flying state: settings that cannot fly together any more give the
+        thesis's vehicle back (:meth:`recover`).
+        """
         with self.lock:
             if self.lesson is not None:
                 self.start_lesson(self.lesson.lesson, self.lesson.quick)
             else:
                 self._reset_locked()
 
-    def _reset_locked(self) -> None:
-        flight = Flight(self._free(), keep_logs=False)
+    def _rebuilt(self) -> Flight:
+        """A new free flight of the current settings at t = 0, checked before it is flown.
+
+        The bare vehicle alone may be unable to hover (payloads balance its CG), so it is
+        built unchecked, its payloads put on, and then the whole vehicle is checked.
+
+        Raises:
+            ParameterError: the settings cannot fly (nothing changes).
+        """
+        flight = Flight(self._free(), check_hover=False, keep_logs=False)
         for p in self.rigid.values():
             flight.attach(p, check_hover=False)
         if self.pendulum is not None:
             flight.hang(self.pendulum, check_hover=False)
+        flight.set_truth_mass(flight.truth_now())  # the core's hover check, payloads on
+        return flight
+
+    def _reset_locked(self, settings: bool = False) -> None:
+        try:
+            flight = self._rebuilt()
+        except ParameterError as exc:
+            self._recover_locked("The flight could not restart", exc.reason)
+            return
         self.flight = flight
         self.ghosts = {}
         self._debt = 0.0
         self._stopped_since = None
         self.resets += 1
         self._refill()
+        self._changed(settings=settings)
+
+    def recover(self, title: str, why: str) -> None:
+        """Give this session the thesis's vehicle and a hover at 1 m again, flying, and tell
+        its browsers ``title`` and ``why`` (after a failure in its flight or display)."""
+        with self.lock:
+            self._recover_locked(title, why)
+
+    def _recover_locked(self, title: str, why: str) -> None:
+        self.lesson = None
+        self.replay = None
+        self.ghosts = {}
+        self.rigid = {}
+        self.pendulum = None
+        self.base = self.free_scenario.truth
+        self.onboard = self.free_scenario.onboard
+        if self.controller not in LIVE_CONTROLLERS:
+            self.controller = self.free_scenario.controller
+        self.reference_kind, self.hover, self.step = "hover", (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)
+        self.flight = Flight(self._free(), keep_logs=False)
+        self.playing = True
+        self._debt = 0.0
+        self._stopped_since = None
+        self.resets += 1
+        self._refill()
         self._changed()
+        self.tell(title, f"{why} The flight starts again with the thesis's vehicle.")
+
+    def tell(self, title: str, body: str) -> None:
+        """Leave a message for every browser showing this session."""
+        with self.lock:
+            self.notice = (title, body)
+            self.notice_epoch += 1
 
     # ------------------------------------------------------------------ vehicle
     def set_base(self, new_base: MassProperties, source: object = None) -> None:
@@ -429,9 +489,13 @@ class FlightSession:
             return name
 
     def detach(self, name: str, source: object = None) -> None:
-        """Drop the payload ``name`` now (from every flight of the session)."""
+        """Drop the payload ``name`` now (from every flight of the session).
+
+        Raises:
+            ParameterError: the vehicle left behind could not hover (nothing changes).
+        """
         with self.lock:
-            self.flight.detach(name)
+            self.flight.detach(name, check_hover=True)  # refuses a vehicle left unhoverable
             for g in self.ghosts.values():
                 if name in g.payloads:
                     g.detach(name)
@@ -531,11 +595,16 @@ class FlightSession:
         step: Sequence[float],
         source: object = None,
     ) -> None:
-        """Fly a reference preset (:data:`~lab.app.references.REFERENCE_KINDS`) from now on."""
+        """Fly a reference preset (:data:`~lab.app.references.REFERENCE_KINDS`) from now on.
+
+        Raises:
+            ParameterError: an unknown preset, or one that leaves the room (nothing changes).
+        """
         if kind not in REFERENCE_KINDS:
             raise ParameterError("reference", kind, f"choose one of {list(REFERENCE_KINDS)}")
         with self.lock:
             ref = make_reference(kind, hover, step, self.flight.t)
+            self.flight.scenario.volume.require_reachable(ref, self.flight.t)
             for g in self._flights():
                 g.set_reference(ref)
             self.reference_kind = kind
@@ -580,7 +649,7 @@ class FlightSession:
             if self.controller not in LIVE_CONTROLLERS:
                 self.controller = "l1_velocity"
             self.playing = True
-            self._reset_locked()
+            self._reset_locked(settings=True)
 
     def _finish_lesson(self) -> None:
         run = self.lesson
@@ -590,7 +659,7 @@ class FlightSession:
         run.results = tables_markdown([table], notes)
         run.done = True
         self.playing = False
-        self._changed()
+        self._changed(settings=False)
 
     # ------------------------------------------------------------------ replays
     def start_replay(self, replay: Replay) -> None:
@@ -600,13 +669,13 @@ class FlightSession:
             self.replay = replay if replay.steps else None
             self.replay_index = 0
             self._replay_t = 0.0
-            self._changed()
+            self._changed(settings=False)
 
     def stop_replay(self) -> None:
         """Stop replaying."""
         with self.lock:
             self.replay = None
-            self._changed()
+            self._changed(settings=False)
 
     def replay_step(self) -> ReplayStep | None:
         """The step played now (None: no replay)."""

@@ -98,6 +98,7 @@ class ClientView:
         self._load_at = 0.0
         self._load_dirty = True
         self._notified: dict[str, float] = {}
+        self._notice_epoch = session.notice_epoch
         self._controller = session.controller
         self.frames = 0
         airframe = session.airframe
@@ -144,6 +145,7 @@ class ClientView:
             self._session = session
             self._version = -1
             self._epoch = -1
+            self._notice_epoch = session.notice_epoch
             self._last_t = None
             self._load_dirty = True
 
@@ -163,9 +165,11 @@ class ClientView:
                 "red",
             )
             return False
-        except Exception as exc:  # a bug must not take the browser's callbacks down silently
+        except Exception as exc:  # a bug: this browser's flight starts again, the rest fly on
             traceback.print_exc()
-            self.notify(f"Error: {what}", repr(exc), "red")
+            self.session.recover(
+                f"Error: {what}", f"The lab hit an error ({type(exc).__name__}: {exc})."
+            )
             return False
         self.show_change()
         return True
@@ -280,6 +284,9 @@ class ClientView:
             if s.settings_epoch != self._epoch and s.settings_source is not self:
                 self.sync_settings()
             self._epoch = s.settings_epoch
+            if s.notice_epoch != self._notice_epoch:
+                self._notice_epoch = s.notice_epoch
+                self.notify(*s.notice, color="orange")
             now = time.monotonic()
             if self._load_dirty and now - self._load_at > LOAD_MAP_PERIOD:
                 self._load_dirty = False

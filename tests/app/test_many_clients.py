@@ -17,7 +17,7 @@ import time
 import pytest
 
 from tests.app.lab_process import LabProcess
-from tests.app.virtual_browser import VirtualBrowser
+from tests.app.virtual_browser import VirtualBrowser, wait_for
 
 pytestmark = pytest.mark.load
 
@@ -33,14 +33,6 @@ def status_mass(vb: VirtualBrowser) -> float | None:
         if m:
             return float(m.group(1))
     return None
-
-
-async def wait_for(cond, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        await asyncio.sleep(0.02)
 
 
 async def scenario(lab: LabProcess) -> dict[str, object]:

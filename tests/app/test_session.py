@@ -274,3 +274,58 @@ def test_a_replay_step_flies_its_tracks_side_by_side_with_their_own_references()
 def test_serve_takes_a_lesson() -> None:
     args = build_parser().parse_args(["serve", "--lesson", "hover-disturbance"])
     assert args.lesson == "hover-disturbance" and args.host == "127.0.0.1"
+
+
+def test_a_crash_of_a_vehicle_balanced_by_its_payloads_restarts_it_with_them() -> None:
+    """Two 0.1 kg masses aft balance a CG 10 cm forward: the bare vehicle alone cannot
+    hover. After a crash the restart flies it with its payloads again (checked before it
+    replaces the crashed flight), and dropping the last mass is refused."""
+    s = FlightSession()
+    fly(s, 0.5)
+    first = s.attach("point mass", 0.1, (-0.1, 0.0, 0.0))
+    s.attach("point mass", 0.1, (-0.1, 0.0, 0.0))
+    s.set_base(with_cg(s.base, (0.10, 0.0, 0.0)))
+    epoch = s.settings_epoch
+    s.push((0.0, 0.0, -30.0), 0.5)
+    fly(s, 1.5)
+    assert not s.flight.running and "ground impact" in s.status_text()
+    resets = s.resets
+    fly(s, 2.5)  # the restart delay
+    assert s.resets == resets + 1 and s.flight.running
+    assert len(s.flight.payloads) == 2 and s.base.r_off[0] == pytest.approx(0.10)
+    assert s.settings_epoch == epoch  # a restart changes no setting the controls show
+    s.detach(first)
+    with pytest.raises(InfeasibleHoverError, match="cannot hover"):
+        s.detach(s.flight.payloads[0])
+    assert len(s.flight.payloads) == 1
+    fly(s, 1.0)
+    assert s.flight.running
+
+
+def test_a_reference_below_the_floor_or_outside_the_room_is_refused() -> None:
+    s = FlightSession()
+    fly(s, 0.5)
+    ref = s.flight.scenario.reference
+    with pytest.raises(ParameterError, match="below the floor"):
+        s.set_reference("hover", (0.0, 0.0, -3.0), (1.0, 0.0, 0.0))
+    with pytest.raises(ParameterError, match="1 s from now it would be outside the room"):
+        s.set_reference("step", (0.0, 0.0, 1.0), (6.0, 0.0, 0.0))
+    with pytest.raises(ParameterError, match="above the ceiling"):
+        s.set_reference("ILC trajectory", (0.0, 0.0, 3.9), (0.0, 0.0, 0.0))
+    assert s.flight.scenario.reference is ref and s.hover == (0.0, 0.0, 1.0)
+    s.set_reference("hover", (0.5, 0.0, 1.5), (1.0, 0.0, 0.0))
+    s.reset()
+    fly(s, 1.0)
+    assert s.flight.running and s.flight.x[2] > 1.0
+
+
+def test_a_failed_flight_is_given_the_thesis_vehicle_and_a_message() -> None:
+    s = FlightSession()
+    s.attach("clamp", 0.063, s.airframe.leg("aft_right"))
+    s.set_base(with_mass(s.base, 0.5))
+    epoch = s.notice_epoch
+    s.recover("The flight failed", "The lab hit an error (RuntimeError: boom).")
+    assert s.notice_epoch == epoch + 1 and "boom" in s.notice[1]
+    assert s.flight.payloads == () and s.base.almost_equal(s.airframe.mass, 1e-12)
+    fly(s, 0.5)
+    assert s.flight.running

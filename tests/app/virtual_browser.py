@@ -25,6 +25,15 @@ import zstandard
 _ZSTD = zstandard.ZstdDecompressor()
 
 
+async def wait_for(cond: Any, timeout: float, what: str) -> None:
+    """Poll ``cond()`` every 20 ms until it is truthy; fail after ``timeout`` [s]."""
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        await asyncio.sleep(0.02)
+
+
 def decode_frame(frame: bytes) -> list[dict[str, Any]]:
     """The messages in one server frame (binary buffers are ignored)."""
     raw_size = int.from_bytes(frame[0:8], "little")
