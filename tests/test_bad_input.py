@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lab.analysis.l1_closed_loop import VelocityL1Params
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
@@ -134,6 +135,11 @@ CASES = {
         lambda: L1AxisParams(filter_order=2),
         "l1.filter_order",
         "1 and 3",
+    ),
+    "analysis-bound-negative": (
+        lambda: VelocityL1Params(A=((1.0,), (1.0, 1.0)), L=-0.1),
+        "L",
+        "a bound must be a finite number >= 0",
     ),
     "l1-architecture-unknown": (lambda: L1Config("torque"), "l1.architecture", "choose one of"),
     "time-step-too-large": (

@@ -73,6 +73,7 @@ import control
 import numpy as np
 
 from lab.analysis.l1_norm import L1NormResult, instability_reason, l1_norm_poly
+from lab.model.errors import ParameterError
 
 __all__ = [
     "BodeSet",
@@ -297,7 +298,7 @@ class VelocityL1Params:
         for name in ("L", "L0", "r2_inf"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+                raise ParameterError(name, value, "a bound must be a finite number >= 0")
         if not math.isfinite(self.K):
             raise ValueError(f"K must be finite, got {self.K}")
 
