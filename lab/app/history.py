@@ -22,12 +22,15 @@ class History:
         self.n_columns = n_columns
         self.capacity = capacity
         self._data = np.zeros((capacity, 1 + n_columns))
+        self._t = np.zeros(capacity)  # the time column again, contiguous (for the windows)
         self._head = 0  # index of the next write
+        self._grids: dict[tuple[float, int], np.ndarray] = {}
 
     def fill(self, t: float, row: np.ndarray, span: float) -> None:
         """Pre-fill the whole buffer with ``row`` held over [t - span, t] [s]."""
         self._data[:, 0] = np.linspace(t - span, t, self.capacity)
         self._data[:, 1:] = np.asarray(row, dtype=float)
+        self._t[:] = self._data[:, 0]
         self._head = 0
 
     def extend(self, t: np.ndarray, rows: np.ndarray) -> None:
@@ -40,6 +43,7 @@ class History:
         idx = (self._head + np.arange(n)) % self.capacity
         self._data[idx, 0] = t
         self._data[idx, 1:] = rows
+        self._t[idx] = t
         self._head = int((self._head + n) % self.capacity)
 
     @property
@@ -55,14 +59,16 @@ class History:
             linearly interpolated (held before the oldest sample).
         """
         head, cap = self._head, self.capacity
-        t = np.concatenate((self._data[head:, 0], self._data[:head, 0]))  # oldest first
-        grid = np.linspace(-span, 0.0, points)
+        t = np.concatenate((self._t[head:], self._t[:head]))  # oldest first
+        grid = self._grids.get((span, points))
+        if grid is None:
+            grid = self._grids[(span, points)] = np.linspace(-span, 0.0, points)
         at = t[-1] + grid
         # bracketing samples k-1, k of every grid time (in time order), then linear weights
         k = np.clip(np.searchsorted(t, at, side="right"), 1, cap - 1)
         t0, t1 = t[k - 1], t[k]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            w = np.where(t1 > t0, (at - t0) / (t1 - t0), 1.0)
+        gap = t1 - t0
+        w = np.divide(at - t0, gap, out=np.ones_like(gap), where=gap > 0.0)
         w = np.clip(w, 0.0, 1.0)[:, None]
         rows0 = self._data[(k - 1 + head) % cap, 1:]
         rows1 = self._data[(k + head) % cap, 1:]
