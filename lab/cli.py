@@ -3,6 +3,7 @@
 l1lab run SCENARIO_FILE_OR_NAME [--json PATH] [--csv PATH]
 l1lab list
 l1lab serve [--host 127.0.0.1] [--port 8080] [--lesson NAME] [--presenter]
+            [--allow-origin URL] [--max-browsers N]
 l1lab bench [--repeats N]
 """
 
@@ -20,6 +21,7 @@ from rich.markup import escape
 from rich.table import Table
 from threadpoolctl import threadpool_limits
 
+from lab.app.gate import DEFAULT_MAX_BROWSERS
 from lab.model.errors import ParameterError
 
 # wide enough for the tables when the output is a log file (CI), not a terminal
@@ -165,9 +167,20 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         raise ParameterError(
             "--port", args.port, "must be a TCP port from 1 to 65535 (or 0: any free port)"
         )
+    from lab.app.gate import parse_max_browsers, parse_origin
+
+    origins = tuple(parse_origin(o) for o in args.allow_origin)
+    max_browsers = parse_max_browsers(args.max_browsers)
     from lab.app.server import serve
 
-    serve(host=args.host, port=args.port, lesson=args.lesson, presenter=args.presenter)
+    serve(
+        host=args.host,
+        port=args.port,
+        lesson=args.lesson,
+        presenter=args.presenter,
+        allowed_origins=origins,
+        max_browsers=max_browsers,
+    )
     return 0
 
 
@@ -261,7 +274,25 @@ def build_parser() -> argparse.ArgumentParser:
         "--lesson", metavar="NAME", help="preselect a lesson in every browser (see 'l1lab list')"
     )
     srv.add_argument(
-        "--presenter", action="store_true", help="every browser follows one shared flight"
+        "--presenter",
+        action="store_true",
+        help="one shared flight, presented from the browser on this machine; the others follow",
+    )
+    srv.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="also accept browsers whose page comes from this origin, e.g. "
+        "http://lab.school.edu:8080 (repeatable; the lab's own address is always accepted)",
+    )
+    srv.add_argument(
+        "--max-browsers",
+        type=int,
+        default=DEFAULT_MAX_BROWSERS,
+        metavar="N",
+        help="browsers served at once; past it a page says the lab is full "
+        f"(default {DEFAULT_MAX_BROWSERS})",
     )
     srv.set_defaults(func=_cmd_serve)
     bench = sub.add_parser("bench", help="measure simulated seconds per wall second")

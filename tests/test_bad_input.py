@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from lab.analysis.l1_closed_loop import VelocityL1Params
+from lab.app.gate import parse_max_browsers, parse_origin
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
@@ -273,6 +274,16 @@ CASES = {
         "are numbers",
     ),
     "duration-too-long": (lambda: Scenario(duration=1e9), "duration", "<= 3600 s"),
+    "serve-origin-not-an-origin": (
+        lambda: parse_origin("lab.school.edu/page"),
+        "--allow-origin",
+        "must be an origin like http://host:8080",
+    ),
+    "serve-max-browsers-zero": (
+        lambda: parse_max_browsers(0),
+        "--max-browsers",
+        "must be a whole number of browsers >= 1",
+    ),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),
         "front matter",
@@ -336,6 +347,8 @@ def test_the_sample_lesson_of_these_cases_is_valid():
         (["run", "hover-disturbance", "--csv", "x.csv"], "--csv = 'hover-disturbance': applies"),
         (["run", "hover-step", "--quick"], "--quick = 'hover-step': applies to lessons"),
         (["serve", "--port", "-1"], "--port = -1: must be a TCP port"),
+        (["serve", "--max-browsers", "0"], "--max-browsers = 0: must be a whole number"),
+        (["serve", "--allow-origin", "evil.example"], "--allow-origin = 'evil.example': must"),
     ],
 )
 def test_cli_refuses_options_that_do_not_apply(argv, words, capsys):

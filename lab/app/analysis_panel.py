@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from concurrent.futures import Executor
 
 import numpy as np
 import plotly.graph_objects as go
@@ -25,6 +24,8 @@ import viser
 from lab.analysis.l1_closed_loop import VelocityL1Analysis, VelocityL1Params, analyze_velocity_l1
 from lab.analysis.load_limits import LoadLimitMap, hover_feasibility
 from lab.analysis.observability import observability_report
+from lab.app.inputs import LiveNumber, Ticker, refusal
+from lab.app.jobs import Jobs
 from lab.control.architectures import L1Config
 from lab.model.airframe import Airframe
 from lab.model.errors import ParameterError
@@ -80,24 +81,39 @@ def bode_figure(analysis: VelocityL1Analysis) -> go.Figure:
     return go.Figure(data=traces, layout=layout)
 
 
+#: what each curve of the Bode plot is (thesis 6.3)
+CURVES = (
+    "**C** the low-pass filter (eq. 6.54); **M** the predictor m/(s+m) (6.25); **H** the "
+    "loop with the filter in it (6.28); **G** = H (1 - C) F, what reaches the output of the "
+    "part of the disturbance the filter lets through (6.31); **HCF** = H C F, how the position "
+    "follows the reference system's command K r_2 (6.36): its L1 norm sets rho_r."
+)
+
+
 def analysis_markdown(a: VelocityL1Analysis, controller: str) -> str:
-    """The L1 numbers of thesis 6.3 for a student."""
-    ok = "holds" if a.condition_holds else "fails"
+    """The L1 numbers of thesis 6.3 for a student, in plain words when the condition fails
+    (then the thesis gives no bound: rho_r and gamma_1 / gamma_0 are not defined)."""
     p = a.params
     lines = [
         f"Bode plots below for omega_c = {p.omega_c:g} rad/s, m = {p.m:g} 1/s, K = {p.K:g} 1/s, "
         f"filter order {p.filter_order}.",
         "",
-        f"**L1-norm condition {ok}** (eq. 6.30): ||G||_L1 L = {_fmt(a.condition_value)}, "
-        f"margin {_fmt(a.margin)}",
+        f"**{a.verdict}**",
         "",
         f"- ||G||_L1 = {_fmt(a.G_l1)} (G = H (1 - C) F, eq. 6.31)",
-        f"- rho_r = {_fmt(a.rho_r)} m (eq. 6.36, ||r_2|| = {a.params.r2_inf:g} m)",
-        f"- gamma_1 / gamma_0 = {_fmt(a.gamma_ratio)} (eq. 6.47)",
-        f"- H {a.H.stability}; F {a.F.stability}",
-        "",
-        a.verdict,
     ]
+    if a.condition_holds:
+        lines += [
+            f"- rho_r = {_fmt(a.rho_r)} m (eq. 6.36, ||r_2|| = {p.r2_inf:g} m): how far the "
+            "position may stray from the reference system's",
+            f"- gamma_1 / gamma_0 = {_fmt(a.gamma_ratio)} (eq. 6.47)",
+        ]
+    else:
+        lines += [
+            "- rho_r and gamma_1 / gamma_0: **no bound** - the thesis's bounds (6.36, 6.47) "
+            "hold only while the L1-norm condition does",
+        ]
+    lines += [f"- H {a.H.stability}; F {a.F.stability}", "", CURVES]
     if controller != "l1_velocity":
         lines += ["", f"_(thesis 6.3 analyses the velocity architecture; you fly {controller})_"]
     return "\n".join(lines)
@@ -117,23 +133,35 @@ def load_map_figure(load_map: LoadLimitMap, truth: MassProperties, airframe: Air
     )
     feas = hover_feasibility(truth, airframe.rotor)
     color = "#2a9d3a" if feas.feasible else "#d62828"
+    x, y = float(truth.r_off[0]), float(truth.r_off[1])
     marker = go.Scatter(
-        x=[float(truth.r_off[0])],
-        y=[float(truth.r_off[1])],
-        mode="markers+text",
+        x=[x],
+        y=[y],
+        mode="markers",
         marker={"size": 11, "color": color, "line": {"color": "white", "width": 2}},
-        text=[f"{truth.m:.3f} kg"],
-        textposition="top center",
-        textfont={"color": "white"},
         name="vehicle",
         showlegend=False,
     )
+    # the vehicle's mass on an opaque label beside the marker, clear of the contour labels
+    label = {
+        "x": x,
+        "y": y,
+        "text": f"vehicle {truth.m:.3f} kg",
+        "showarrow": True,
+        "arrowcolor": "white",
+        "ax": 40,
+        "ay": -28,
+        "bgcolor": "rgba(255, 255, 255, 0.9)",
+        "bordercolor": color,
+        "font": {"size": 11, "color": "#222222"},
+    }
     layout = {
         "title": {"text": "max hover mass vs CG offset (Fig. 4.2)"},
         "margin": {"l": 50, "r": 10, "t": 40, "b": 40},
         "height": 340,
         "xaxis": {"title": {"text": "r_x forward [m]"}},
         "yaxis": {"title": {"text": "r_y left [m]"}, "scaleanchor": "x"},
+        "annotations": [label],
     }
     return go.Figure(data=[contour, marker], layout=layout)
 
@@ -156,19 +184,40 @@ class AnalysisPanel:
         airframe: Airframe,
         plants: dict[int, object],
         load_map: LoadLimitMap,
-        jobs: Executor,
+        jobs: Jobs,
         state: Callable[[], tuple[np.ndarray, MassProperties]],
+        ticker: Ticker,
+        notify: Callable[[str, str, str], None],
     ) -> None:
         self.airframe = airframe
         self.plants = plants
         self.load_map = load_map
         self.jobs = jobs
         self.state = state
+        self.notify = notify
         self._last: tuple[object, ...] | None = None
+        #: how many times the numbers and the Bode plot were redrawn
+        self.redraws = 0
+        self.bounds = {"L": 0.1, "L0": 0.0}
         with gui.add_folder("L1 closed loop (velocity architecture, thesis 6.3)"):
             self.axis = gui.add_dropdown("analysis axis", tuple(ANALYSIS_AXES))
-            self.L = gui.add_number("Lipschitz bound L [1/s]", 0.1, min=0.0, step=0.01)
-            self.L0 = gui.add_number("offset bound L0 [m/s]", 0.0, min=0.0, step=0.01)
+            self.L, self.L0 = (
+                LiveNumber(
+                    gui,
+                    ticker,
+                    label,
+                    0.0,
+                    2.0,
+                    0.01,
+                    self.bounds[key],
+                    apply=lambda v, key=key: self._bound(key, v),
+                    notify=notify,
+                )
+                for key, label in (
+                    ("L", "Lipschitz bound L [1/s]"),
+                    ("L0", "offset bound L0 [m/s]"),
+                )
+            )
             self.numbers = gui.add_markdown("")
             self.bode = gui.add_plotly(go.Figure(), config=_PLOTLY_CONFIG, aspect=1.05)
         with gui.add_folder("Load limits (thesis 4.3.2)"):
@@ -182,9 +231,12 @@ class AnalysisPanel:
         self._config: L1Config = L1Config("velocity")
         self._controller = "l1_velocity"
         self.axis.on_update(lambda _: self.recompute())
-        self.L.on_update(lambda _: self.recompute())
-        self.L0.on_update(lambda _: self.recompute())
-        self.observe.on_click(lambda _: self.jobs.submit(self._observability))
+
+        @self.observe.on_click
+        def _(_: viser.GuiEvent) -> None:
+            refused = self.jobs.submit("observability computation", self, self._observability)
+            if refused is not None:
+                self.notify("Observability", refused, "orange")
 
     # ------------------------------------------------------------------ L1
     def set_tuning(self, config: L1Config, controller: str) -> None:
@@ -192,11 +244,23 @@ class AnalysisPanel:
         self._config, self._controller = config, controller
         self.recompute()
 
+    def _bound(self, key: str, value: float) -> bool:
+        """Try a new Lipschitz (L) or offset (L0) bound; the core checks it."""
+        bounds = {**self.bounds, key: value}
+        try:
+            VelocityL1Params(A=self.plants[0], **bounds)
+        except ParameterError as exc:
+            self.notify(*refusal(f"{key} = {value:g}", exc.reason), "red")
+            return False
+        self.bounds = bounds
+        self.recompute()
+        return True
+
     def recompute(self) -> None:
         """Analysis, numbers and Bode plot for the current tuning and axis."""
         a = ANALYSIS_AXES[self.axis.value]
         ax = self._config.axes[a]  # type: ignore[index]
-        key = (ax, self._config.K[a], a, self.L.value, self.L0.value, self._controller)
+        key = (ax, self._config.K[a], a, self.bounds["L"], self.bounds["L0"], self._controller)
         if key == self._last:
             return
         self._last = key
@@ -206,8 +270,8 @@ class AnalysisPanel:
                 m=ax.m,
                 omega_c=ax.omega_c,
                 K=self._config.K[a],
-                L=float(self.L.value),
-                L0=float(self.L0.value),
+                L=self.bounds["L"],
+                L0=self.bounds["L0"],
                 filter_order=ax.filter_order,
             )
             result = analyze_velocity_l1(params)
@@ -216,6 +280,7 @@ class AnalysisPanel:
             return
         self.numbers.content = analysis_markdown(result, self._controller)
         self.bode.figure = bode_figure(result)
+        self.redraws += 1
 
     # ------------------------------------------------------------------ load map
     def set_truth(self, truth: MassProperties) -> None:

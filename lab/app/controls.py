@@ -2,20 +2,24 @@
 
 Every control acts on the browser's :class:`~lab.app.session.FlightSession` through
 :meth:`Actions.run`, which hands an impossible value's
-:class:`~lab.model.errors.ParameterError` to a notification (the core's reason, and that the
-flight goes on unchanged). Callbacks triggered by Python-side assignments (``event.client``
-is None; viser-notes P16) are ignored: they come from :meth:`FlyTab.sync` and
-:meth:`VehicleTab.sync`, which show the session's values after someone else changed them.
+:class:`~lab.model.errors.ParameterError` to a notification (the core's reason, and that
+nothing changed). Numbers are :class:`~lab.app.inputs.LiveNumber` (a slider and a text box,
+flown live) or :class:`~lab.app.inputs.NumberBox` (typed, read when a button is pressed).
+Callbacks triggered by Python-side assignments (``event.client`` is None; viser-notes P16)
+are ignored: they come from :meth:`FlyTab.sync` and :meth:`VehicleTab.sync`, which show
+the session's values after someone else changed them.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 import viser
 
+from lab.app.inputs import LiveNumber, NumberBox, Ticker, set_markdown
 from lab.app.references import REFERENCE_KINDS
 from lab.app.session import LIVE_CONTROLLERS, SPEEDS, FlightSession, Snapshot
 from lab.app.vehicle import (
@@ -30,12 +34,25 @@ from lab.app.vehicle import (
 )
 from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe
+from lab.model.mass_properties import MassProperties
 
 #: GUI inertia unit: 1e-3 kg m^2
 INERTIA_UNIT = 1e-3
 SPEED_LABELS = tuple(f"x{s:g}" for s in SPEEDS)
-INERTIA_MODES = ("six entries", "principal moments and axes")
+INERTIA_MODES = ("principal moments and axes", "six entries")
 CUSTOM_POSITION = "custom position"
+#: slider step of the CG components [m] and of the mass [kg]
+CG_STEP = 0.001
+MASS_STEP = 0.001
+#: the CG's vertical range [m] (it does not change whether the rotors can hover)
+CG_Z_RANGE = (-0.1, 0.1)
+#: the bare vehicle's mass range [kg]: the airframe's parts weigh about 0.2 kg without
+#: battery, hull and electronics; the top is where the rotors stop hovering it (below this)
+MASS_RANGE = (0.2, 1.0)
+#: slider ranges of the inertia [1e-3 kg m^2] and of the principal axes' angles [deg]
+MOMENT_RANGE = (0.3, 10.0)
+PRODUCT_RANGE = (-3.0, 3.0)
+ANGLE_RANGE = (-90.0, 90.0)
 
 
 class Actions(Protocol):
@@ -43,6 +60,12 @@ class Actions(Protocol):
 
     @property
     def session(self) -> FlightSession: ...
+
+    @property
+    def ticker(self) -> Ticker: ...
+
+    @property
+    def in_control(self) -> bool: ...
 
     def run(self, action: Callable[[FlightSession], object], what: str) -> bool: ...
 
@@ -84,6 +107,40 @@ def on_click_run(
     button.on_click(lambda e: _from_browser(e) and actions.run(action, what))
 
 
+def live_number(
+    gui: viser.GuiApi,
+    actions: Actions,
+    label: str,
+    span: tuple[float, float],
+    step: float,
+    value: float,
+    change: Callable[[FlightSession, float], object],
+    read: Callable[[FlightSession], float],
+    hint: str | None = None,
+    visible: bool = True,
+) -> LiveNumber:
+    """A :class:`~lab.app.inputs.LiveNumber` that flies ``change(session, value)``.
+
+    Args:
+        span: the slider's range.
+        read: the value the session flies now (shown after a change).
+    """
+    return LiveNumber(
+        gui,
+        actions.ticker,
+        label,
+        span[0],
+        span[1],
+        step,
+        value,
+        apply=lambda v: actions.run(lambda s: change(s, v), f"{label} = {v:.6g}"),
+        notify=actions.notify,
+        read=lambda: read(actions.session),
+        hint=hint,
+        visible=visible,
+    )
+
+
 def _vec(v: object) -> tuple[float, float, float]:
     a = np.asarray(v, dtype=float).reshape(3)
     return (float(a[0]), float(a[1]), float(a[2]))
@@ -95,12 +152,11 @@ class FlyTab:
     Args:
         gui: the browser's GUI API (inside the tab).
         actions: the browser's view.
-        present: called with True ("present my flight") or False ("stop presenting").
+        present: called with "present", "stop" (stop presenting), "own" (fly my own
+            flight) or "follow" (follow the presenter again).
     """
 
-    def __init__(
-        self, gui: viser.GuiApi, actions: Actions, present: Callable[[bool], None]
-    ) -> None:
+    def __init__(self, gui: viser.GuiApi, actions: Actions, present: Callable[[str], None]) -> None:
         self.actions = actions
         self.status = gui.add_markdown("starting...")
         self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, disabled=True)
@@ -113,17 +169,21 @@ class FlyTab:
         )
         with gui.add_folder("Reference"):
             self.reference = gui.add_dropdown("reference", REFERENCE_KINDS)
-            self.hover = gui.add_vector3("hover point [m]", (0.0, 0.0, 1.0), step=0.05)
-            self.step = gui.add_vector3("step [m]", (1.0, 0.0, 0.0), step=0.05)
+            self.hover = NumberBox(
+                gui, "hover point [m]", (0.0, 0.0, 1.0), hint="x, y, z (z up); in the room"
+            )
+            self.step = NumberBox(gui, "step [m]", (1.0, 0.0, 0.0), hint="x, y, z of the step")
             self.fly_reference = gui.add_button("Fly this reference", icon=viser.Icon.ROUTE)
         with gui.add_folder("Push", expand_by_default=False):
-            self.push_force = gui.add_vector3("push force [N]", (1.5, 0.0, 0.0), step=0.1)
-            self.push_duration = gui.add_number("push duration [s]", 0.2, step=0.05)
+            self.push_force = NumberBox(gui, "push force [N]", (1.5, 0.0, 0.0), hint="x, y, z")
+            self.push_duration = NumberBox(gui, "push duration [s]", 0.2)
             self.push_button = gui.add_button("Push", icon=viser.Icon.HAND_FINGER)
         with gui.add_folder("Classroom", expand_by_default=False):
             self.mode = gui.add_markdown("Your own flight.")
             self.present = gui.add_button("Present my flight to everyone")
             self.unpresent = gui.add_button("Stop presenting", visible=False)
+            self.own = gui.add_button("Fly my own flight", visible=False)
+            self.rejoin = gui.add_button("Follow the presenter", visible=False)
 
         on_click_run(self.play, actions, lambda s: s.play(), "play")
         on_click_run(self.pause, actions, lambda s: s.pause(), "pause")
@@ -143,42 +203,72 @@ class FlyTab:
 
         @self.fly_reference.on_click
         def _(event: viser.GuiEvent) -> None:
-            if _from_browser(event):
-                kind, hover, step = self.reference.value, self.hover.value, self.step.value
-                actions.run(lambda s: s.set_reference(kind, hover, step, actions), "reference")
+            if not _from_browser(event):
+                return
+            hover, step = self.hover.read(actions.notify), self.step.read(actions.notify)
+            if hover is None or step is None:
+                return
+            kind = self.reference.value
+            what = f"{kind} reference from {list(hover)} m"
+            actions.run(lambda s: s.set_reference(kind, hover, step, actions), what)
 
         @self.push_button.on_click
         def _(event: viser.GuiEvent) -> None:
-            if _from_browser(event):
-                force, duration = _vec(self.push_force.value), float(self.push_duration.value)
-                actions.run(lambda s: s.push(force, duration), "push")
+            if not _from_browser(event):
+                return
+            force, duration = (
+                self.push_force.read(actions.notify),
+                self.push_duration.read(actions.notify),
+            )
+            if force is not None and duration is not None:
+                actions.run(lambda s: s.push(force, duration[0]), "push")
 
-        self.present.on_click(lambda e: _from_browser(e) and present(True))
-        self.unpresent.on_click(lambda e: _from_browser(e) and present(False))
+        for button, what in (
+            (self.present, "present"),
+            (self.unpresent, "stop"),
+            (self.own, "own"),
+            (self.rejoin, "follow"),
+        ):
+            button.on_click(lambda e, what=what: _from_browser(e) and present(what))
+        #: the controls only the flight's owner (or the presenter) may use
+        self.owned: list[object] = [
+            self.play, self.pause, self.reset, self.speed, self.controller, self.reference,
+            self.hover, self.step, self.fly_reference, self.push_force, self.push_duration,
+            self.push_button,
+        ]  # fmt: skip
 
     def show(self, snap: Snapshot) -> None:
         """Status line and the play / pause buttons' state."""
         self.status.content = snap.status
-        self.play.disabled = snap.playing
-        self.pause.disabled = not snap.playing
+        self.play.disabled = snap.playing or not self.in_control
+        self.pause.disabled = not snap.playing or not self.in_control
 
-    def show_mode(self, text: str, presenting: bool) -> None:
-        """The classroom mode line and which presenter button is offered."""
-        self.mode.content = text
-        self.present.visible = not presenting
-        self.unpresent.visible = presenting
+    in_control = True
+
+    def show_mode(self, text: str, buttons: tuple[str, ...], in_control: bool) -> None:
+        """The classroom mode line, the presenter buttons offered (a subset of "present",
+        "stop", "own", "follow"), and whether this browser controls the flight it shows."""
+        set_markdown(self.mode, text)
+        self.present.visible = "present" in buttons
+        self.unpresent.visible = "stop" in buttons
+        self.own.visible = "own" in buttons
+        self.rejoin.visible = "follow" in buttons
+        self.in_control = in_control
+        for control in self.owned:
+            if control not in (self.play, self.pause):
+                control.disabled = not in_control  # type: ignore[attr-defined]
 
     def sync(self, s: FlightSession) -> None:
         """Show the session's settings (they were changed elsewhere)."""
         self.speed.value = SPEED_LABELS[SPEEDS.index(s.speed)]
         self.controller.value = s.controller
         self.reference.value = s.reference_kind
-        self.hover.value = s.hover
-        self.step.value = s.step
+        self.hover.show(s.hover)
+        self.step.show(s.step)
 
 
 class VehicleTab:
-    """The true vehicle: mass, CG, inertia (six entries or principal), payloads.
+    """The true vehicle: mass, CG, inertia (principal or six entries), payloads, response.
 
     Args:
         gui: the browser's GUI API (inside the tab).
@@ -191,80 +281,107 @@ class VehicleTab:
         self.airframe = airframe
         base = airframe.mass
         self.readout = gui.add_markdown("")
-        self.mass = gui.add_slider(
-            "mass [kg]", 0.1, 1.2, 0.001, float(base.m), hint="bare vehicle, without payloads"
+        self._truth_text: tuple[object, str] = (None, "")
+
+        def number(label, span, step, value, change, read, **kw) -> LiveNumber:  # type: ignore[no-untyped-def]
+            return live_number(gui, actions, label, span, step, value, change, read, **kw)
+
+        self.mass = number(
+            "mass [kg]",
+            MASS_RANGE,
+            MASS_STEP,
+            base.m,
+            lambda s, v: s.set_base(with_mass(s.base, v), actions),
+            lambda s: s.base.m,
+            hint="the bare vehicle, without payloads",
         )
-        self.cg = gui.add_vector3(
-            "CG offset r_off [m]", _vec(base.r_off), step=0.001, hint="body frame, from O_B"
-        )
+        self.cg = [
+            number(
+                f"CG {axis} r_off [m]",
+                CG_Z_RANGE,
+                CG_STEP,
+                float(base.r_off[k]),
+                lambda s, v, k=k: s.set_base(_cg_with(s.base, k, v), actions),
+                lambda s, k=k: float(s.base.r_off[k]),
+                hint="body frame, from the geometric centre O_B (x forward, y left, z up)",
+            )
+            for k, axis in enumerate("xyz")
+        ]
+        self.ranges = gui.add_markdown("")
         with gui.add_folder("Inertia about the CG"):
             self.inertia_mode = gui.add_dropdown("inertia given as", INERTIA_MODES)
-            self.entries = [
-                gui.add_number(f"{n} [1e-3 kg m^2]", 0.0, step=0.01) for n in ENTRY_NAMES
+            moments, angles = principal_angles(base)
+            self.moments = [
+                number(
+                    f"I{k + 1} [1e-3 kg m^2]",
+                    MOMENT_RANGE,
+                    0.01,
+                    float(moments[k]) / INERTIA_UNIT,
+                    lambda s, v, k=k: s.set_base(self._principal(s.base, k, v), actions),
+                    lambda s, k=k: float(principal_angles(s.base)[0][k]) / INERTIA_UNIT,
+                    hint="a principal moment of inertia about the CG",
+                )
+                for k in range(3)
             ]
-            self.moments = gui.add_vector3(
-                "principal moments [1e-3 kg m^2]", (0.0, 0.0, 0.0), step=0.01, visible=False
-            )
-            self.angles = gui.add_vector3(
-                "principal axes roll, pitch, yaw [deg]", (0.0, 0.0, 0.0), step=1.0, visible=False
-            )
-            self.apply_inertia = gui.add_button("Apply inertia", icon=viser.Icon.CHECK)
+            self.angles = [
+                number(
+                    f"axes {name} [deg]",
+                    ANGLE_RANGE,
+                    0.5,
+                    float(angles[k]),
+                    lambda s, v, k=k: s.set_base(self._principal(s.base, 3 + k, v), actions),
+                    lambda s, k=k: float(principal_angles(s.base)[1][k]),
+                    hint="Z-Y-X angles of the principal axes in the body frame",
+                )
+                for k, name in enumerate(("roll", "pitch", "yaw"))
+            ]
+            entries = inertia_entries(base)
+            self.entries = [
+                number(
+                    f"{name} [1e-3 kg m^2]",
+                    MOMENT_RANGE if k < 3 else PRODUCT_RANGE,
+                    0.01,
+                    entries[k] / INERTIA_UNIT,
+                    lambda s, v, k=k: s.set_base(_entry_with(s.base, k, v), actions),
+                    lambda s, k=k: inertia_entries(s.base)[k] / INERTIA_UNIT,
+                    visible=False,
+                )
+                for k, name in enumerate(ENTRY_NAMES)
+            ]
         with gui.add_folder("Payload"):
             self.kind = gui.add_dropdown("payload", tuple(PAYLOAD_PRESETS))
-            self.p_mass = gui.add_number("payload mass [kg]", 0.063, step=0.001)
+            self.p_mass = NumberBox(gui, "payload mass [kg]", 0.063)
             self.leg = gui.add_dropdown("attach at", (*sorted(airframe.legs), CUSTOM_POSITION))
-            self.p_position = gui.add_vector3(
-                "payload position [m]", (0.0, 0.0, 0.0), step=0.005, hint="body frame"
+            self.p_position = NumberBox(
+                gui, "payload position [m]", (0.0, 0.0, 0.0), hint="x, y, z in the body frame"
             )
-            self.p_size = gui.add_vector3("payload size [m]", (0.0, 0.0, 0.0), step=0.005)
-            self.p_length = gui.add_number("string length [m]", 0.55, step=0.01, visible=False)
+            self.p_size = NumberBox(gui, "payload size [m]", (0.0, 0.0, 0.0), hint="box edges")
+            self.p_length = NumberBox(gui, "string length [m]", 0.55, visible=False)
             self.attach = gui.add_button("Attach payload", icon=viser.Icon.PLUS)
             self.attached = gui.add_dropdown("attached payloads", ("(none)",))
             self.detach = gui.add_button("Detach", icon=viser.Icon.MINUS)
         with gui.add_folder("Response to commands (estimates)", expand_by_default=False):
             self.response = {
-                key: gui.add_slider(label, lo, hi, step, getattr(OnboardParams(), key), hint=hint)
+                key: number(
+                    label,
+                    (lo, hi),
+                    step,
+                    getattr(OnboardParams(), key),
+                    lambda s, v, key=key: s.set_response(actions, **{key: v}),
+                    lambda s, key=key: float(getattr(s.onboard, key)),
+                    hint=hint,
+                )
                 for key, (label, lo, hi, step, hint) in RESPONSE_SLIDERS.items()
             }
-        self._fill_inertia(base)
         self._preset("clamp")
-        for key, slider in self.response.items():
-            slider.on_update(self._response_changer(key, slider))
-
-        @self.mass.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if _from_browser(event):
-                m = float(self.mass.value)
-                actions.run(lambda s: s.set_base(with_mass(s.base, m), actions), "mass")
-
-        @self.cg.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if _from_browser(event):
-                r = _vec(self.cg.value)
-                actions.run(lambda s: s.set_base(with_cg(s.base, r), actions), "CG offset")
 
         @self.inertia_mode.on_update
         def _(_: viser.GuiEvent) -> None:
-            six = self.inertia_mode.value == INERTIA_MODES[0]
-            for h in self.entries:
-                h.visible = six
-            self.moments.visible = not six
-            self.angles.visible = not six
-
-        @self.apply_inertia.on_click
-        def _(event: viser.GuiEvent) -> None:
-            if not _from_browser(event):
-                return
-            if self.inertia_mode.value == INERTIA_MODES[0]:
-                vals = [float(h.value) * INERTIA_UNIT for h in self.entries]
-                actions.run(lambda s: s.set_base(with_entries(s.base, vals), actions), "inertia")
-            else:
-                moments = [v * INERTIA_UNIT for v in _vec(self.moments.value)]
-                angles = _vec(self.angles.value)
-                actions.run(
-                    lambda s: s.set_base(with_principal(s.base, moments, angles), actions),
-                    "inertia",
-                )
+            principal = self.inertia_mode.value == INERTIA_MODES[0]
+            for n in self.moments + self.angles:
+                n.visible = principal
+            for n in self.entries:
+                n.visible = not principal
 
         @self.kind.on_update
         def _(_: viser.GuiEvent) -> None:
@@ -273,20 +390,22 @@ class VehicleTab:
         @self.leg.on_update
         def _(_: viser.GuiEvent) -> None:
             if self.leg.value in self.airframe.legs:
-                self.p_position.value = _vec(self.airframe.leg(self.leg.value))
+                self.p_position.show(_vec(self.airframe.leg(self.leg.value)))
 
         @self.attach.on_click
         def _(event: viser.GuiEvent) -> None:
             if not _from_browser(event):
                 return
             kind = self.kind.value
-            args = (
-                float(self.p_mass.value),
-                _vec(self.p_position.value),
-                _vec(self.p_size.value),
-                float(self.p_length.value),
+            read = [b.read(actions.notify) for b in (self.p_mass, self.p_position, self.p_size)]
+            length = self.p_length.read(actions.notify) if kind == "pendulum" else (0.0,)
+            if any(r is None for r in read) or length is None:
+                return
+            (mass,), position, size = read  # type: ignore[misc]
+            actions.run(
+                lambda s: s.attach(kind, mass, position, size, length[0], source=actions),
+                f"attach {kind} of {mass:g} kg",
             )
-            actions.run(lambda s: s.attach(kind, *args, source=actions), f"attach {kind}")
 
         @self.detach.on_click
         def _(event: viser.GuiEvent) -> None:
@@ -294,32 +413,50 @@ class VehicleTab:
                 name = self.attached.value
                 actions.run(lambda s: s.detach(name, source=actions), f"detach {name}")
 
+        self.numbers = [self.mass, *self.cg, *self.moments, *self.angles, *self.entries]
+        self.numbers += list(self.response.values())
+        self.owned: list[object] = [
+            *self.numbers, self.inertia_mode, self.kind, self.p_mass, self.leg,
+            self.p_position, self.p_size, self.p_length, self.attach, self.attached, self.detach,
+        ]  # fmt: skip
+
+    def _principal(self, base: MassProperties, k: int, value: float) -> MassProperties:
+        """``base`` with principal value ``k`` (moments 0-2 [1e-3 kg m^2], angles 3-5
+        [deg]) set to ``value``, the others as the sliders show them."""
+        shown = [n.current for n in self.moments + self.angles]
+        shown[k] = value
+        moments = [v * INERTIA_UNIT for v in shown[:3]]
+        return with_principal(base, moments, shown[3:])
+
     def _preset(self, kind: str) -> None:
         p = PAYLOAD_PRESETS[kind]
-        self.p_mass.value = p.mass
+        self.p_mass.show(p.mass)
         self.leg.value = p.leg if p.leg else CUSTOM_POSITION
-        self.p_position.value = _vec(self.airframe.leg(p.leg) if p.leg else p.position)
-        self.p_size.value = p.size
-        self.p_length.value = p.length if p.length > 0 else 0.55
+        self.p_position.show(_vec(self.airframe.leg(p.leg) if p.leg else p.position))
+        self.p_size.show(p.size)
+        self.p_length.show(p.length if p.length > 0 else 0.55)
         self.p_length.visible = p.length > 0
         self.p_size.visible = p.length <= 0
 
-    def _fill_inertia(self, base: object) -> None:
-        for h, v in zip(self.entries, inertia_entries(base), strict=True):  # type: ignore[arg-type]
-            h.value = round(v / INERTIA_UNIT, 6)
-        moments, angles = principal_angles(base)  # type: ignore[arg-type]
-        self.moments.value = tuple(round(float(v) / INERTIA_UNIT, 6) for v in moments)
-        self.angles.value = tuple(round(float(a), 3) for a in angles)
-
     def show(self, snap: Snapshot, hover_message: str) -> None:
-        """The readout of the truth now and the list of attached payloads."""
+        """The readout of the truth now (and whether it can hover, and whether it is at a
+        limit now) and the list of attached payloads."""
         t = snap.truth
-        moments = ", ".join(f"{v / INERTIA_UNIT:.3g}" for v in t.principal_moments)
-        r = ", ".join(f"{v:+.3f}" for v in t.r_off)
-        self.readout.content = (
-            f"**truth now** (payloads included): m = {t.m:.3f} kg, r_off = [{r}] m, "
-            f"principal moments [{moments}] x 1e-3 kg m^2\n\n{hover_message}"
-        )
+        if self._truth_text[0] is not t:
+            moments = ", ".join(f"{v / INERTIA_UNIT:.3g}" for v in t.principal_moments)
+            r = ", ".join(f"{v:+.3f}" for v in t.r_off)
+            self._truth_text = (
+                t,
+                f"**truth now** (payloads included): m = {t.m:.3f} kg, r_off = [{r}] m, "
+                f"principal moments [{moments}] x 1e-3 kg m^2",
+            )
+        hover = hover_message.split(";")[0].split(": rotor forces")[0]
+        lines = [self._truth_text[1], "", f"**can it hover?** {hover_message}"]
+        if snap.limits:
+            lines += ["", f"**saturating now**: {'; '.join(snap.limits)}."]
+        elif hover.startswith("hover is feasible"):
+            lines += ["", "**saturating now**: no command or rotor is at its limit."]
+        set_markdown(self.readout, "\n".join(lines))
         names = tuple(p.name for p in snap.payloads)
         if snap.pendulum is not None:
             names += (snap.pendulum.name,)
@@ -327,22 +464,55 @@ class VehicleTab:
         if tuple(self.attached.options) != options:
             self.attached.options = options
 
-    def _response_changer(
-        self, key: str, slider: viser.GuiInputHandle
-    ) -> Callable[[viser.GuiEvent], None]:
-        def changed(event: viser.GuiEvent) -> None:
-            if _from_browser(event):
-                value = float(slider.value)
-                self.actions.run(
-                    lambda s: s.set_response(self.actions, **{key: value}), f"response {key}"
-                )
-
-        return changed
+    def show_ranges(self, ranges: dict[str, tuple[float, float]]) -> None:
+        """Let the mass and CG sliders end where the rotors can no longer hover."""
+        lo, hi = max(ranges["mass"][0], MASS_RANGE[0]), ranges["mass"][1]
+        self.mass.set_range(_round_in(lo, MASS_STEP, up=True), _round_in(hi, MASS_STEP, up=False))
+        for k, key in ((0, "cg_x"), (1, "cg_y")):
+            a, b = ranges[key]
+            self.cg[k].set_range(_round_in(a, CG_STEP, up=True), _round_in(b, CG_STEP, up=False))
+        (cx0, cx1), (cy0, cy1) = ranges["cg_x"], ranges["cg_y"]
+        set_markdown(
+            self.ranges,
+            f"Where the rotors can no longer hover this vehicle, the sliders end: mass up to "
+            f"{hi:.3f} kg, CG x {cx0:+.3f} to {cx1:+.3f} m, CG y {cy0:+.3f} to {cy1:+.3f} m "
+            "(each with the other values as they are now).",
+        )
 
     def sync(self, s: FlightSession) -> None:
         """Show the session's bare vehicle (it was changed elsewhere)."""
-        for key, slider in self.response.items():
-            slider.value = float(getattr(s.onboard, key))
-        self.mass.value = round(float(s.base.m), 3)
-        self.cg.value = _vec(s.base.r_off)
-        self._fill_inertia(s.base)
+        for key, n in self.response.items():
+            n.show(float(getattr(s.onboard, key)))
+        b = s.base
+        self.mass.show(b.m)
+        for k, n in enumerate(self.cg):
+            n.show(float(b.r_off[k]))
+        moments, angles = principal_angles(b)
+        for k, n in enumerate(self.moments):
+            n.show(float(moments[k]) / INERTIA_UNIT)
+        for k, n in enumerate(self.angles):
+            n.show(float(angles[k]))
+        for k, n in enumerate(self.entries):
+            n.show(inertia_entries(b)[k] / INERTIA_UNIT)
+
+
+def _replaced(values: object, k: int, v: float) -> list[float]:
+    out = [float(x) for x in values]  # type: ignore[attr-defined]
+    out[k] = float(v)
+    return out
+
+
+def _cg_with(base: MassProperties, k: int, v: float) -> MassProperties:
+    """``base`` with CG component ``k`` at ``v`` [m]."""
+    return with_cg(base, _replaced(base.r_off, k, v))
+
+
+def _entry_with(base: MassProperties, k: int, v: float) -> MassProperties:
+    """``base`` with inertia entry ``k`` (:data:`ENTRY_NAMES`) at ``v`` [1e-3 kg m^2]."""
+    return with_entries(base, _replaced(inertia_entries(base), k, v * INERTIA_UNIT))
+
+
+def _round_in(v: float, step: float, up: bool) -> float:
+    """``v`` rounded to the slider's step, inwards (so the end stays feasible)."""
+    n = math.ceil(v / step - 1e-9) if up else math.floor(v / step + 1e-9)
+    return round(n * step, 9)

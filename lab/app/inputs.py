@@ -51,6 +51,13 @@ STYLE = """<style>
 </style>"""
 
 
+def set_markdown(handle: viser.GuiMarkdownHandle, text: str) -> None:
+    """Show ``text`` in a Markdown element unless it shows it already (viser parses the
+    Markdown again on every assignment, even of the same text)."""
+    if handle.content != text:
+        handle.content = text
+
+
 def fmt(value: float) -> str:
     """A number as a box shows it: up to 6 significant digits, no trailing zeros."""
     return f"{value:.6g}"

@@ -12,13 +12,12 @@ it is done. Its recorded flights can then be replayed beside the vehicle, step b
 
 from __future__ import annotations
 
-from concurrent.futures import Executor
-
 import numpy as np
 import viser
 import viser.uplot as U
 
 from lab.app.controls import Actions, _from_browser, on_click_run
+from lab.app.jobs import Jobs
 from lab.app.lesson_flights import is_compare, result_markdown, uses_scenario, with_vehicle
 from lab.app.overlays import LANE_SPACING
 from lab.app.session import FlightSession, Snapshot
@@ -78,7 +77,7 @@ class LessonTab:
     """
 
     def __init__(
-        self, gui: viser.GuiApi, actions: Actions, jobs: Executor, initial: str | None = None
+        self, gui: viser.GuiApi, actions: Actions, jobs: Jobs, initial: str | None = None
     ) -> None:
         self.gui = gui
         self.actions = actions
@@ -122,6 +121,8 @@ class LessonTab:
 
         self.choice.on_update(lambda _: self.show_lesson(self.choice.value))
         self.run.on_click(lambda e: _from_browser(e) and self.start())
+        self.owned = [self.choice, self.quick, self.mine, self.run, self.end, self.replay]
+        self.owned.append(self.stop_replay)
         on_click_run(self.end, actions, lambda s: s.end_lesson(), "end lesson")
         on_click_run(self.stop_replay, actions, lambda s: s.stop_replay(), "stop replay")
 
@@ -165,6 +166,9 @@ class LessonTab:
         lesson = self.lesson()
         if lesson is None or self._busy:
             return
+        if not self.actions.in_control:
+            self.actions.run(lambda s: None, "run lesson")  # says who controls the flight
+            return
         quick = bool(self.quick.value)
         if self.mine.value and uses_scenario(lesson):
             s = self.actions.session
@@ -184,7 +188,12 @@ class LessonTab:
         self.progress.animated = True
         self.progress.value = 100.0
         self.results.content = f"running **{lesson.title}** headless..."
-        self.jobs.submit(self._headless, lesson, quick)
+        refused = self.jobs.submit("headless lesson", self, self._headless, lesson, quick)
+        if refused is not None:
+            self._busy = False
+            self.progress.visible = False
+            self.results.content = f"**{lesson.title}** did not start: {refused}"
+            self.actions.notify(f"Lesson {lesson.name} not started", refused, "orange")
 
     def _progress(self, lesson: Lesson, what: str, done: int, total: int) -> None:
         """A batch of the running lesson reports: show how far it is."""
@@ -218,8 +227,9 @@ class LessonTab:
                 "Lesson finished", f"{lesson.title}: the table is in the Lesson tab"
             )
         except Exception as exc:  # an experiment still being written, or a failing one
-            self.results.content = f"**the lesson could not run**: {exc!r}"
-            self.actions.notify(f"Lesson {lesson.name} failed", repr(exc), "red")
+            why = f"{type(exc).__name__}: {exc}"
+            self.results.content = f"**the lesson could not run**: {why}"
+            self.actions.notify(f"Lesson {lesson.name} failed", why, "red")
         finally:
             self._busy = False
             self.progress.visible = False

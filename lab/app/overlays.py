@@ -9,6 +9,8 @@ Scene tree (in one browser's scene)::
     /quad/payload/<name>        a rigid payload's box at its position (F_B)
     /quad/thrust                one arrow per rotor, length proportional to F_i; red when the
                                 rotor is at a thrust limit
+    /quad/limit, /quad/limit_label   a red glow around the vehicle and a label naming the
+                                limits (commands, rotors) it is at now (lab.sim.limits)
     /pendulum/string, /pendulum/bob   a hanging payload (F_I: the bob has its own state)
     /trails/flown, /trails/reference  the last seconds of flight and of the reference (F_I)
     /ghosts/<controller>        a compared controller's vehicle in its thesis colour (F_I),
@@ -40,10 +42,10 @@ from lab.model.rotation import C_IB, euler_to_quaternion_wxyz
 
 #: thrust arrow length per newton of rotor force [m/N]
 THRUST_SCALE = 0.12
-#: a rotor within this fraction of its thrust range from a limit counts as saturated
-SATURATION_BAND = 0.01
 THRUST_COLOR = (40, 110, 230)
 SATURATED_COLOR = (230, 20, 20)
+#: the glow around a vehicle at a limit
+LIMIT_COLOR = (230, 40, 40)
 CG_COLOR = (255, 190, 0)
 #: length of the CG plumb line [m]
 CG_LINE = 0.12
@@ -121,15 +123,7 @@ class VehicleOverlays:
         self.cg_line = scene.add_line_segments(
             f"{root}/cg_line", self._cg_line(np.zeros(3)), CG_COLOR, thickness=0.004
         )
-        self.inertia = scene.add_icosphere(
-            f"{root}/inertia",
-            radius=1.0,
-            color=INERTIA_COLOR,
-            subdivisions=3,
-            opacity=0.22,
-            cast_shadow=False,
-            receive_shadow=False,
-        )
+        self.inertia = self._glow(f"{root}/inertia", 1.0, INERTIA_COLOR, 0.22, visible=True)
         self.thrust = scene.add_arrows(
             f"{root}/thrust",
             self._thrust_points(np.zeros(4)),
@@ -138,6 +132,18 @@ class VehicleOverlays:
             head_radius=0.014,
             head_length=0.03,
         )
+        self._sat_shown = np.zeros(4, dtype=bool)
+        self._bob_shown = False
+        self.limit = self._glow(f"{root}/limit", 0.32, LIMIT_COLOR, 0.18, visible=False)
+        self.limit_label = scene.add_label(
+            f"{root}/limit_label",
+            "AT LIMIT",
+            position=(0.0, 0.0, 0.3),
+            font_screen_scale=0.8,
+            anchor="bottom-center",
+            visible=False,
+        )
+        self._limit_text = ""
         self.payloads: dict[str, viser.BoxHandle] = {}
         self.string = scene.add_line_segments(
             "/pendulum/string",
@@ -161,6 +167,21 @@ class VehicleOverlays:
         self.ghost_refs: dict[str, viser.IcosphereHandle] = {}
         self.ghost_trails: dict[str, viser.LineSegmentsHandle] = {}
         self.lanes: dict[str, np.ndarray] = {}
+
+    def _glow(
+        self, name: str, radius: float, color: tuple[int, int, int], opacity: float, visible: bool
+    ) -> viser.IcosphereHandle:
+        """A translucent sphere that casts and takes no shadow (the ellipsoid, the glow)."""
+        return self.scene.add_icosphere(
+            name,
+            radius=radius,
+            color=color,
+            subdivisions=3,
+            opacity=opacity,
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=visible,
+        )
 
     @property
     def node_names(self) -> tuple[str, ...]:
@@ -209,24 +230,35 @@ class VehicleOverlays:
         end[:, 2] += THRUST_SCALE * np.clip(forces, 0.0, None) + 1e-4
         return np.stack([start, end], axis=1).astype(np.float32)
 
-    def saturated(self, forces: np.ndarray) -> np.ndarray:
-        """Which rotors are at a thrust limit (within :data:`SATURATION_BAND`)."""
-        band = SATURATION_BAND * (self.F_max - self.F_min)
-        return (forces >= self.F_max - band) | (forces <= self.F_min + band)
-
-    def set_thrust(self, forces: np.ndarray) -> None:
-        """One arrow per rotor, length THRUST_SCALE F_i, red when saturated."""
-        sat = self.saturated(np.asarray(forces, dtype=float))
-        colors = np.where(sat[:, None], SATURATED_COLOR, THRUST_COLOR).astype(np.uint8)
+    def set_thrust(self, forces: np.ndarray, at_limit: Sequence[bool]) -> None:
+        """One arrow per rotor, length THRUST_SCALE F_i, red for a rotor ``at_limit``."""
+        sat = np.asarray(at_limit, dtype=bool)
+        if not np.array_equal(sat, self._sat_shown):
+            self._sat_shown = sat.copy()
+            self.thrust.colors = np.where(sat[:, None], SATURATED_COLOR, THRUST_COLOR).astype(
+                np.uint8
+            )
         self.thrust.points = self._thrust_points(np.asarray(forces, dtype=float))
-        self.thrust.colors = colors
+
+    def set_limits(self, limits: Sequence[str]) -> None:
+        """The glow and the label while the vehicle is at a limit (``limits`` in words)."""
+        text = "AT LIMIT: " + "; ".join(s.split(" for ")[0] for s in limits) if limits else ""
+        if text != self._limit_text:
+            self._limit_text = text
+            if text:
+                self.limit_label.text = text
+            self.limit_label.visible = bool(text)
+            self.limit.visible = bool(text)
 
     def set_pendulum(self, pendulum: SuspendedPayload | None, x: np.ndarray) -> None:
         """Draw the hanging bob at its own position and its string to the airframe (F_I)."""
         if pendulum is None:
-            self.string.visible = False
-            self.bob.visible = False
+            if self._bob_shown:
+                self._bob_shown = False
+                self.string.visible = False
+                self.bob.visible = False
             return
+        self._bob_shown = True
         R = C_IB(float(x[3]), float(x[4]), float(x[5]))
         top = x[:3] + R @ pendulum.attach_B
         bob = x[12:15]
@@ -243,12 +275,9 @@ class VehicleOverlays:
             if name in trails:
                 handle.points = _segments(trails[name] + self.lanes[name])
 
-    @property
-    def centre_offset(self) -> np.ndarray:
-        """Mean display offset of the vehicle and its ghosts [m] (what the camera follows)."""
-        if not self.lanes:
-            return np.zeros(3)
-        return np.sum(list(self.lanes.values()), axis=0) / (len(self.lanes) + 1)
+    def ghost_positions(self) -> dict[str, np.ndarray]:
+        """Where each ghost is drawn now (in its lane) [m] (inertial)."""
+        return {name: np.asarray(h.position, dtype=float) for name, h in self.ghosts.items()}
 
     def set_ghosts(self, ghosts: Sequence[GhostState], reference: np.ndarray) -> None:
         """Place the compared controllers' vehicles in their lanes; add or remove them."""

@@ -1,4 +1,10 @@
-"""The live plots of one browser (uPlot): position vs reference, sigma_hat, u, rotor forces.
+"""The live plots of one browser (uPlot): position vs reference, sigma_hat, u, rotor forces,
+and the commands against their limits.
+
+A line above the charts names the limits the vehicle is at now (:mod:`lab.sim.limits`),
+while it lasts; the commands chart shows each command as a fraction of its limit (the
+dashed lines at +-1 are the clip), the forces chart the rotor forces against F_min and
+F_max.
 
 Every chart plots t - now [s] on a fixed grid over a constant-length history, so its x-span
 never changes (viser-notes P7, P8), and a y axis wide enough for its tick labels (P9). The
@@ -15,6 +21,7 @@ import numpy as np
 import viser
 import viser.uplot as U
 
+from lab.app.inputs import set_markdown
 from lab.app.session import COLUMNS, PLOT_SPAN
 from lab.sim.result import signal_units
 
@@ -23,6 +30,10 @@ PLOT_POINTS = 200
 AXIS_COLORS = ("#d62728", "#2ca02c", "#1f77b4")
 ROTOR_COLORS = ("#f08c14", "#2ca02c", "#1f77b4", "#9467bd")
 LIMIT_COLOR = "#888888"
+COMMAND_COLORS = ("#1f77b4", "#d62728", "#9467bd")
+
+
+NO_LIMIT = "No command or rotor at its limit now."
 
 
 def _axes() -> tuple[U.Axis, U.Axis]:
@@ -68,7 +79,7 @@ class _Chart:
 
 
 class LivePlots:
-    """The Plots tab: six uPlot charts fed from the session's history at ~10 Hz.
+    """The Plots tab: seven uPlot charts fed from the session's history at ~10 Hz.
 
     Args:
         gui: the browser's GUI API (inside the tab to fill).
@@ -81,6 +92,7 @@ class LivePlots:
     ) -> None:
         self.F_min, self.F_max = F_min, F_max
         self.controller = controller
+        self.limits = gui.add_markdown(NO_LIMIT)
         self.positions = []
         for a, name in enumerate("xyz"):
             c = AXIS_COLORS[a]
@@ -111,7 +123,20 @@ class LivePlots:
         self.forces = _Chart(
             gui, "rotor forces and their limits", rotor_series + limits, 6, y_range=(0.0, top)
         )
-        self.handles = [c.handle for c in (*self.positions, self.sigma, self.u, self.forces)]
+        commands = tuple(
+            U.Series(label=name, stroke=COMMAND_COLORS[i], width=1.5)
+            for i, name in enumerate(("tilt", "climb rate", "yaw rate"))
+        )
+        clip = (
+            U.Series(label="+limit", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
+            U.Series(label="-limit", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
+        )
+        self.commands = _Chart(
+            gui, "commands / their limits (+-1: clipped)", commands + clip, 5, y_range=(-1.3, 1.3)
+        )
+        self.handles = [
+            c.handle for c in (self.commands, *self.positions, self.sigma, self.u, self.forces)
+        ]
 
     @staticmethod
     def _signal_series(prefix: str, controller: str = "l1_velocity") -> tuple[U.Series, ...]:
@@ -131,9 +156,18 @@ class LivePlots:
         self.sigma.handle.series = (t, *self._signal_series("sigma_hat", controller))
         self.u.handle.series = (t, *self._signal_series("u", controller))
 
-    def update(self, grid: np.ndarray, values: np.ndarray, controller: str) -> None:
-        """Push a new window (``values`` in :data:`~lab.app.session.COLUMNS` order)."""
+    def update(
+        self, grid: np.ndarray, values: np.ndarray, controller: str, limits: tuple[str, ...] = ()
+    ) -> None:
+        """Push a new window (``values`` in :data:`~lab.app.session.COLUMNS` order) and say
+        which limits the vehicle is at now (``limits``, in words)."""
         self.set_controller(controller)
+        set_markdown(
+            self.limits,
+            "<span style='color:#d62828'>**At its limit now:** " + "; ".join(limits) + "</span>"
+            if limits
+            else NO_LIMIT,
+        )
         col = {name: values[:, i] for i, name in enumerate(COLUMNS)}
         for a, name in enumerate("xyz"):
             cols = [col[name], col[f"{name}_des"]]
@@ -143,3 +177,5 @@ class LivePlots:
         f = [col[f"F{i}"] for i in (1, 2, 3, 4)]
         n = len(grid)
         self.forces.push(grid, [*f, np.full(n, self.F_min), np.full(n, self.F_max)])
+        fractions = [col[k] for k in ("tilt_frac", "climb_frac", "yaw_frac")]
+        self.commands.push(grid, [*fractions, np.ones(n), -np.ones(n)])

@@ -281,6 +281,7 @@ class QuadScene:
             )
         #: rotor spin angles about z_B [rad]
         self.angles = np.zeros(4)
+        self._reference_at = tuple(float(v) for v in position)
 
     @property
     def node_names(self) -> tuple[str, ...]:
@@ -308,8 +309,11 @@ class QuadScene:
             handle.wxyz = spin_quaternion(float(angle))
 
     def set_reference(self, position: Sequence[float]) -> None:
-        """Move the reference sphere to r_des [m] (F_I)."""
-        self.reference.position = tuple(float(v) for v in position)
+        """Move the reference sphere to r_des [m] (F_I) (nothing is sent if it stays)."""
+        p = tuple(float(v) for v in position)
+        if p != self._reference_at:
+            self._reference_at = p
+            self.reference.position = p
 
     def update(
         self,

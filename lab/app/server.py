@@ -7,9 +7,11 @@ thread advances every shown session by the wall-clock time elapsed (times its sp
 redraws every browser; plots, trails and text are redrawn every ``PLOT_EVERY`` ticks
 (10 Hz), the browsers taking turns so that the ticks cost alike. A change a browser makes is
 drawn in that browser at once, not at the next tick. In presenter mode
-(``LabApp(presenter=True)``, or the "Present my flight" button) every browser shows, and
-controls, one shared flight. A browser that disconnects takes its
-session with it; a reload is a new browser with a fresh flight.
+(``LabApp(presenter=True)``, or the "Present my flight" button) every browser shows one
+shared flight, which only the presenter changes (:mod:`lab.app.presenter`). A browser that
+disconnects takes its session with it; a reload is a new browser with a fresh flight.
+Browsers from other sites' pages, and browsers past the cap, are turned away at the door
+(:mod:`lab.app.gate`); a failing flight is reset without stopping the others.
 
 Run it with :func:`serve` (``l1lab serve``), or in Python::
 
@@ -21,22 +23,28 @@ Run it with :func:`serve` (``l1lab serve``), or in Python::
 
 from __future__ import annotations
 
+import contextlib
 import gc
+import ipaddress
 import math
 import signal
 import threading
 import time
 import traceback
 import warnings
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Iterator
 
 import viser
 
 from lab.analysis.load_limits import default_offsets, max_mass_map
 from lab.analysis.plant_id import default_plant_model
+from lab.app.gate import DEFAULT_MAX_BROWSERS, Gate, guarding
+from lab.app.jobs import Jobs
+from lab.app.presenter import Classroom
 from lab.app.scene import add_ground, load_geometry, vehicle_node_names
 from lab.app.session import FlightSession, live_scenario
 from lab.app.view import CAMERA_OFFSET, ClientView
+from lab.app.viser_speedup import install as install_viser_speedup
 from lab.lessons.lesson_file import load_lesson
 from lab.sim.flight import Flight
 from lab.sim.scenario import Scenario
@@ -47,7 +55,13 @@ DISPLAY_HZ = 20.0
 PLOT_EVERY = 2
 #: points per axis of the load-limit map
 LOAD_MAP_POINTS = 61
+#: the drawn rotors turn while at most this many browsers are connected; past it they
+#: stand still (four orientations per browser and frame were a fifth of the display
+#: thread's work with 30 browsers)
+SPIN_BROWSERS = 8
 
+
+install_viser_speedup()
 
 # A browser that has just gone still gets the display thread's updates until viser reports
 # the disconnect; they are dropped, which is all this warning says.
@@ -62,17 +76,23 @@ class LabApp:
         port: TCP port; 0 lets the OS choose. viser moves on to the next port if it is busy,
             so read :attr:`port` (viser-notes P5).
         verbose: print viser's log lines and the app's messages.
-        presenter: every browser follows one shared flight (instead of its own).
+        presenter: one shared flight from the start, presented by the first browser opened
+            on the lab's own machine (:mod:`lab.app.presenter`).
         lesson: a lesson to preselect in every browser (``l1lab serve --lesson NAME``).
         shadows: let the vehicle cast shadows (off: cheaper software rendering).
         scenario: the free flight each browser starts with (default
             :func:`~lab.app.session.live_scenario`).
+        allowed_origins: websocket origins allowed besides the lab's own
+            (``serve --allow-origin``; :mod:`lab.app.gate`).
+        max_browsers: browsers served at once (``serve --max-browsers``).
 
     Attributes:
         server: the viser server.
         sessions: each connected browser's own session, by client id.
         views: each connected browser's view, by client id.
         shared: the presented session, or None.
+        classroom: who presents, follows, or flies their own flight.
+        gate: the origin check and the connection cap.
         frames: display ticks so far.
         error: the exception that ended the display thread, or None.
         failures: sessions whose flight or drawing raised and that were given a fresh flight.
@@ -88,9 +108,12 @@ class LabApp:
         lesson: str | None = None,
         shadows: bool = True,
         scenario: Scenario | None = None,
+        allowed_origins: tuple[str, ...] = (),
+        max_browsers: int = DEFAULT_MAX_BROWSERS,
     ) -> None:
         _limit_malloc_arenas()
         self.verbose = verbose
+        self.gate = Gate(allowed_origins, max_browsers)  # checks the values first
         self.lesson = load_lesson(lesson).name if lesson is not None else None
         self.scenario = scenario if scenario is not None else live_scenario()
         self.geometry = load_geometry()
@@ -100,21 +123,18 @@ class LabApp:
         rotor = self.scenario.airframe.rotor
         offsets = default_offsets(rotor, LOAD_MAP_POINTS)
         self.load_map = max_mass_map(rotor, offsets, offsets)
-        self.jobs = ThreadPoolExecutor(max_workers=2, thread_name_prefix="l1lab-job")
+        self.jobs = Jobs()
         self.sessions: dict[int, FlightSession] = {}
         self.views: dict[int, ClientView] = {}
-        self.presenter_flag = presenter
-        self.shared: FlightSession | None = (
-            FlightSession(self.scenario, "shared") if presenter else None
-        )
-        self.presenter_id: int | None = None
+        self.classroom = Classroom(fixed=presenter)
+        self._fixed_shared = FlightSession(self.scenario, "shared") if presenter else None
         self.frames = 0
         self.error: Exception | None = None
-        #: flights or drawings that failed and were reset (each one logged)
         self.failures = 0
         self._stop_event = threading.Event()
 
-        self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
+        with guarding(self.gate):
+            self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
         try:
             scene = self.server.scene
             scene.set_up_direction("+z")
@@ -147,6 +167,11 @@ class LabApp:
         host = "127.0.0.1" if host in ("0.0.0.0", "") else host
         return f"http://{host}:{self.port}"
 
+    @property
+    def spin_rotors(self) -> bool:
+        """Whether the drawn rotors turn: with up to :data:`SPIN_BROWSERS` browsers."""
+        return len(self.views) <= SPIN_BROWSERS
+
     @staticmethod
     def node_names() -> tuple[str, ...]:
         """Scene-tree names every browser's scene has once it is drawn."""
@@ -167,31 +192,58 @@ class LabApp:
         self._stop_event.set()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=5.0)
-        self.jobs.shutdown(wait=False, cancel_futures=True)
+        self.jobs.shutdown()
         self.server.stop()
 
     # ------------------------------------------------------------------ browsers
+    @property
+    def shared(self) -> FlightSession | None:
+        """The presented session, or None."""
+        if self._fixed_shared is not None:
+            return self._fixed_shared
+        presenter = self.classroom.presenter
+        return None if presenter is None else self.sessions.get(presenter)
+
+    def _is_local(self, client_id: int) -> bool:
+        """Whether a browser runs on the lab's own machine (a loopback address)."""
+        # viser keeps its websocket connections by client id (a private table; a missing
+        # entry counts as not local)
+        conn = getattr(self.server._websock_server, "_live_connections", {}).get(client_id)
+        address = getattr(conn, "remote_address", None)
+        if not address:
+            return False
+        try:
+            return ipaddress.ip_address(address[0]).is_loopback
+        except ValueError:
+            return False
+
     def _connect(self, client: viser.ClientHandle) -> None:
         cid = client.client_id
         try:
             own = FlightSession(self.scenario, f"client {cid}")
             with self.lock:
                 self.sessions[cid] = own
-                shown = self.shared if self.shared is not None else own
+                self.classroom.join(cid, self._is_local(cid))
+                mode = self.classroom.mode(cid)
+                shown = self.shared if mode.shared and self.shared is not None else own
             view = ClientView(
                 self, client, shown, self.geometry, self.plants, self.load_map, self.jobs,
                 lesson=self.lesson,
             )  # fmt: skip
         except Exception:
             traceback.print_exc()
+            with self.lock:
+                self.sessions.pop(cid, None)
+                self.classroom.leave(cid)
             return
         with self.lock:
             if cid not in self.server.get_clients():  # gone while its view was built
                 self.sessions.pop(cid, None)
+                self.classroom.leave(cid)
                 view.close()
                 return
             self.views[cid] = view
-        self._show_modes()
+        self._rebind()
         if self.lesson is not None:
             view.notify(
                 "Lesson ready",
@@ -203,52 +255,35 @@ class LabApp:
         with self.lock:
             view = self.views.pop(cid, None)
             self.sessions.pop(cid, None)
-            presenter_left = cid == self.presenter_id
+            self.classroom.leave(cid)
         if view is not None:
             view.close()
-        if presenter_left:
-            self._set_presenter(None)
-        try:
-            self.jobs.submit(_release_memory)
-        except RuntimeError:  # the lab is stopping: its job pool is already shut down
-            pass
+        self._rebind()
+        self.jobs.background(_release_memory)
 
-    def present(self, view: ClientView, on: bool) -> None:
-        """Start ("present my flight to everyone") or stop presenter mode from a browser."""
-        if on:
-            self._set_presenter(view.client.client_id)
-        elif self.presenter_flag:
-            view.notify("Presenter mode", "This lab was started with one shared flight.")
-        else:
-            self._set_presenter(None)
+    def present(self, view: ClientView, what: str) -> None:
+        """A browser's presenter button: "present" (my flight to everyone), "stop"
+        (presenting), "own" (fly my own flight while following) or "follow" (again)."""
+        refused = self.classroom.request(view.client.client_id, what)
+        if refused is not None:
+            view.notify("Presenter mode", refused, "orange")
+        self._rebind()
 
-    def _set_presenter(self, client_id: int | None) -> None:
+    def in_control(self, view: ClientView) -> bool:
+        """Whether a browser may change the flight it shows (followers may not)."""
+        return self.classroom.mode(view.client.client_id).in_control
+
+    def _rebind(self) -> None:
+        """Show each browser the flight its place in the classroom gives it, and its mode."""
         with self.lock:
-            if client_id is None and not self.presenter_flag:
-                self.presenter_id, self.shared = None, None
-            elif client_id is not None and client_id in self.sessions:
-                self.presenter_id, self.shared = client_id, self.sessions[client_id]
+            shared = self.shared
             for cid, view in self.views.items():
-                target = self.shared if self.shared is not None else self.sessions.get(cid)
+                mode = self.classroom.mode(cid)
+                own = self.sessions.get(cid)
+                target = shared if mode.shared and shared is not None else own
                 if target is not None and view.session is not target:
                     view.bind(target)
-        self._show_modes()
-
-    def _show_modes(self) -> None:
-        with self.lock:
-            views = dict(self.views)
-            presenter, flag, n = self.presenter_id, self.presenter_flag, len(self.views)
-        for cid, view in views.items():
-            if flag:
-                text, presenting = f"**Presenter mode**: {n} browser(s) share one flight.", True
-            elif presenter is None:
-                text, presenting = "Your own flight (other browsers fly their own).", False
-            elif cid == presenter:
-                text, presenting = f"**You present** your flight to {n - 1} browser(s).", True
-            else:
-                text = f"**Following** the flight of browser {presenter}; your controls act on it."
-                presenting = True
-            view.fly.show_mode(text, presenting)
+                view.show_mode(mode)
 
     # ------------------------------------------------------------------ display thread
     def _failed(self, session: FlightSession, title: str, exc: Exception) -> None:
@@ -271,6 +306,7 @@ class LabApp:
 
     def _loop(self) -> None:
         period = 1.0 / DISPLAY_HZ
+        wakeups = Wakeups()
         last = time.perf_counter()
         next_tick = last
         while not self._stop_event.is_set():
@@ -290,10 +326,12 @@ class LabApp:
                 # browsers take turns at the slower redraw, so that no tick carries them all
                 plot = (self.frames + view.client.client_id) % PLOT_EVERY == 0
                 try:
-                    view.refresh(self.frames, plot)
+                    with wakeups.frame(view.client):
+                        view.refresh(self.frames, plot)
                 except Exception as exc:
                     if not view.closed:
                         self._failed(view.session, "Drawing the flight failed", exc)
+            wakeups.wake()
             self.frames += 1
             next_tick += period
             delay = next_tick - time.perf_counter()
@@ -301,6 +339,50 @@ class LabApp:
                 next_tick = time.perf_counter()
                 delay = 0.0
             self._stop_event.wait(delay)
+
+
+class Wakeups:
+    """Send the frames of all browsers of a tick with one wake-up of viser's event loop.
+
+    A client's ``atomic()`` block ends by waking the event loop's sender of that client
+    (``call_soon_threadsafe``: a write to the loop's self-pipe, and a hand-over of the
+    GIL); with 30 browsers at 20 Hz that was 14 % of the display thread (py-spy). Here
+    each browser's frame is still one atomic block, but its end only marks the browser,
+    and :meth:`wake` then wakes every marked sender with one callback.
+
+    It relies on viser 1.1's per-client message buffer (``atomic_start``, ``buffer_lock``,
+    ``atomic_counter``, ``message_event``); viser is pinned below 1.2 for it.
+    """
+
+    def __init__(self) -> None:
+        self._buffers: list[object] = []
+
+    @contextlib.contextmanager
+    def frame(self, client: viser.ClientHandle) -> Iterator[None]:
+        """One browser's frame: its messages go out together, at the next :meth:`wake`."""
+        buffer = client._websock_connection.get_message_buffer()
+        buffer.atomic_start()
+        try:
+            yield
+        finally:
+            with buffer.buffer_lock:
+                buffer.atomic_counter -= 1
+            self._buffers.append(buffer)
+
+    def wake(self) -> None:
+        """Let every browser framed since the last wake-up send what it has queued."""
+        buffers, self._buffers = self._buffers, []
+        if buffers:
+            try:
+                buffers[0].event_loop.call_soon_threadsafe(_wake, buffers)  # type: ignore[attr-defined]
+            except RuntimeError:  # the loop has closed: the lab is stopping
+                pass
+
+
+def _wake(buffers: list[object]) -> None:
+    """(In viser's event loop) wake each browser's sender; it sends once no block is open."""
+    for buffer in buffers:
+        buffer.message_event.set()  # type: ignore[attr-defined]
 
 
 #: glibc malloc arenas allowed (mallopt M_ARENA_MAX); its default is 8 per core
@@ -333,7 +415,12 @@ def _release_memory() -> None:
 
 
 def serve(
-    host: str = "127.0.0.1", port: int = 8080, lesson: str | None = None, presenter: bool = False
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    lesson: str | None = None,
+    presenter: bool = False,
+    allowed_origins: tuple[str, ...] = (),
+    max_browsers: int = DEFAULT_MAX_BROWSERS,
 ) -> None:
     """Run the lab until Ctrl-C, then stop it cleanly.
 
@@ -341,9 +428,18 @@ def serve(
         host: interface to bind ("0.0.0.0" to let other machines connect).
         port: TCP port (the next free one is taken if it is busy).
         lesson: a lesson to preselect in every browser.
-        presenter: every browser follows one shared flight.
+        presenter: one shared flight, presented from the lab's own machine.
+        allowed_origins: websocket origins allowed besides the lab's own.
+        max_browsers: browsers served at once.
     """
-    app = LabApp(host=host, port=port, lesson=lesson, presenter=presenter)
+    app = LabApp(
+        host=host,
+        port=port,
+        lesson=lesson,
+        presenter=presenter,
+        allowed_origins=allowed_origins,
+        max_browsers=max_browsers,
+    )
     # What is loaded now (numba, scipy, viser, the meshes and models) lives as long as the
     # server: keep it out of the garbage collector's full passes, which otherwise scan it
     # all and stall every browser for 0.2-0.4 s each time (measured with 30 browsers).

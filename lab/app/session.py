@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lab.analysis.load_limits import mass_limits_closed_form
 from lab.app.history import History
 from lab.app.lesson_flights import (
     compare_notes,
@@ -30,7 +31,7 @@ from lab.app.lesson_flights import (
     tables_markdown,
 )
 from lab.app.references import REFERENCE_KINDS, make_reference
-from lab.app.vehicle import make_payload, swap_base
+from lab.app.vehicle import feasible_interval, make_payload, swap_base
 from lab.control.architectures import ARCHITECTURES, L1Config
 from lab.control.onboard import RESPONSE_FIELDS, OnboardParams
 from lab.lessons.lesson_file import Lesson
@@ -42,9 +43,16 @@ from lab.model.pendulum import SuspendedPayload
 from lab.sim.events import Attach
 from lab.sim.flight import Flight
 from lab.sim.kernel import STOP_REASONS
+from lab.sim.limits import (
+    LIMITS,
+    VehicleLimits,
+    at_limits,
+    command_fractions,
+    rotors_at_limit,
+)
 from lab.sim.reference import Hold
 from lab.sim.result import signal_names
-from lab.sim.scenario import FlightVolume, Scenario
+from lab.sim.scenario import FlightVolume, Scenario, TruthPhase
 
 #: the controllers the GUI offers (lab.sim.scenario.CONTROLLERS without the test stacks)
 LIVE_CONTROLLERS = ("baseline", "l1_velocity", "l1_position", "l1_attitude")
@@ -61,6 +69,8 @@ HISTORY_CAPACITY = 2400
 MAX_CATCH_UP = 0.1
 #: how long a crashed flight shows why before it restarts [s]
 RESTART_DELAY = 2.0
+#: the range the bare vehicle's mass [kg] and CG [m] are searched for hover limits over
+MIN_MASS, MAX_MASS, MAX_CG = 0.02, 3.0, 0.2
 #: the room of a live flight: the drawn floor (8 m x 8 m) and a 4 m ceiling
 LIVE_ROOM = FlightVolume(ground_z=0.0, xy_max=4.0, z_max=4.0)
 #: ghost positions kept for their trails (one per display tick)
@@ -68,11 +78,16 @@ GHOST_TRAIL = 300
 #: pause between two replayed flights [s] (simulated)
 REPLAY_GAP = 1.0
 
-#: columns of the history: position, reference, sigma_hat, u (per axis), rotor forces
+#: a limit counts as "at it now" for this long after its last sample there [s] (simulated):
+#: a command that touches its clip on every oscillation shows steadily, not flickering
+LIMIT_HOLD = 0.5
+
+#: columns of the history: position, reference, sigma_hat, u (per axis), rotor forces, the
+#: commands as fractions of their limits (lab.sim.limits.command_fractions)
 COLUMNS = (
     "x", "y", "z", "x_des", "y_des", "z_des",
     "sigma_hat_1", "sigma_hat_2", "sigma_hat_3", "u_1", "u_2", "u_3",
-    "F1", "F2", "F3", "F4",
+    "F1", "F2", "F3", "F4", "tilt_frac", "climb_frac", "yaw_frac",
 )  # fmt: skip
 
 
@@ -156,6 +171,8 @@ class Snapshot:
         status: the status line (Markdown).
         playing: whether time runs.
         lesson_progress: 0..1 through a compare-lesson, or None.
+        limits: the limits the vehicle is at now, in words with for how long.
+        rotors_at_limit: which rotors are at a thrust limit now (4 booleans).
     """
 
     t: float
@@ -171,6 +188,8 @@ class Snapshot:
     status: str
     playing: bool
     lesson_progress: float | None = None
+    limits: tuple[str, ...] = ()
+    rotors_at_limit: tuple[bool, ...] = (False, False, False, False)
 
 
 class FlightSession:
@@ -224,6 +243,12 @@ class FlightSession:
         self._debt = 0.0
         self._wall = 0.0
         self._plot_cache: tuple[int, tuple[np.ndarray, np.ndarray]] | None = None
+        #: per limit (lab.sim.limits.LIMITS): when a stretch at it began, when last seen [s]
+        self._limit_since = np.full(len(LIMITS), np.nan)
+        self._limit_seen = np.full(len(LIMITS), -np.inf)
+        self._rotors_at_limit = np.zeros(4, dtype=bool)
+        self._limits_of: OnboardParams | None = None
+        self._limits = VehicleLimits.of(self.onboard, self.airframe.rotor)
         self._refill()
 
     # ------------------------------------------------------------------ helpers
@@ -259,6 +284,9 @@ class FlightSession:
         return row
 
     def _refill(self) -> None:
+        self._limit_since[:] = np.nan
+        self._limit_seen[:] = -np.inf
+        self._rotors_at_limit[:] = False
         self.history.fill(self.flight.t, self._row_now(), PLOT_SPAN * 1.2)
         self.ghost_trails = {}
         for name, g in self.ghosts.items():
@@ -272,7 +300,7 @@ class FlightSession:
         logs = getattr(f, "last_logs", None)
         if logs is None or len(logs[0]) == 0:
             return
-        t, x, _meas, ref, _cmd, forces, signals = logs
+        t, x, _meas, ref, cmd, forces, signals = logs
         rows = np.zeros((len(t), len(COLUMNS)))
         rows[:, 0:3] = x[:, :3]
         rows[:, 3:6] = ref[:, :3]
@@ -281,10 +309,46 @@ class FlightSession:
             rows[:, 6:9] = signals[:, 0:3]
             rows[:, 9:12] = signals[:, 3:6]
         rows[:, 12:16] = forces
+        limits = self.vehicle_limits()
+        rows[:, 16:19] = command_fractions(cmd, limits)
         self.history.extend(t, rows)
+        self._track_limits(t, at_limits(cmd, forces, limits), limits, forces[-1])
         for name, g in self.ghosts.items():
             self.ghost_trails[name].extend(np.array([g.t]), g.x[None, :3])
         self._plot_cache = None
+
+    def vehicle_limits(self) -> VehicleLimits:
+        """The command limits and rotor thrust range of the vehicle flown now."""
+        sc = self.flight.scenario
+        if self._limits_of is not sc.onboard:
+            self._limits_of = sc.onboard
+            self._limits = VehicleLimits.of(sc.onboard, sc.airframe.rotor)
+        return self._limits
+
+    def _track_limits(
+        self, t: np.ndarray, hit: np.ndarray, limits: VehicleLimits, forces: np.ndarray
+    ) -> None:
+        """Note which limits the samples at times ``t`` reached (see :data:`LIMIT_HOLD`)."""
+        now = float(t[-1])
+        for k in range(len(LIMITS)):
+            at = np.flatnonzero(hit[:, k])
+            if at.size:
+                if float(t[at[0]]) - self._limit_seen[k] > LIMIT_HOLD:
+                    self._limit_since[k] = float(t[at[0]])  # a new stretch at this limit
+                self._limit_seen[k] = float(t[at[-1]])
+            if now - self._limit_seen[k] > LIMIT_HOLD:
+                self._limit_since[k] = np.nan
+        self._rotors_at_limit = rotors_at_limit(forces, limits)
+
+    def limits_now(self) -> tuple[str, ...]:
+        """The limits the vehicle is at now, each in words with how long it has been there."""
+        with self.lock:
+            limits, t = self.vehicle_limits(), self.flight.t
+            return tuple(
+                f"{limits.describe(k)} for {t - since:.1f} s"
+                for k, since in enumerate(self._limit_since)
+                if np.isfinite(since)
+            )
 
     # ------------------------------------------------------------------ time
     def advance(self, wall_dt: float, now: float) -> float:
@@ -453,6 +517,42 @@ class FlightSession:
                 g.set_onboard(new)
             self.onboard = mine
             self._changed(source)
+
+    def hover_ranges(self) -> dict[str, tuple[float, float]]:
+        """Where the bare vehicle's mass [kg] and horizontal CG [m] can go before the rotors
+        cannot hover it any more (the other values, and the payloads, as they are now).
+
+        The payloads (the hanging one as its weight at its attachment) add their mass and
+        first moment to the bare vehicle's; the core's closed form of the hover limits
+        (:func:`~lab.analysis.load_limits.mass_limits_closed_form`) then judges each
+        candidate, a few microseconds each.
+        """
+        with self.lock:
+            f, b = self.flight, self.base
+            sc = f.scenario
+            truth = TruthPhase(f.t, f.truth_now(), f.payloads, f.pendulum_now())
+            whole = truth.hover_equivalent()
+            m_p = whole.m - b.m
+            c_p = whole.first_moment - b.first_moment
+
+        def ok(m_b: float, r_b: np.ndarray) -> bool:
+            m = m_b + m_p
+            if m_b <= 0.0 or m <= 0.0:
+                return False
+            r = (m_b * r_b + c_p) / m
+            lo, hi = mass_limits_closed_form(sc.airframe.rotor, r[0], r[1], sc.gravity)
+            return bool(lo <= m <= hi)
+
+        def cg(k: int) -> tuple[float, float]:
+            def shifted(v: float) -> bool:
+                r = np.array(b.r_off, dtype=float)
+                r[k] = v
+                return ok(b.m, r)
+
+            return feasible_interval(shifted, -MAX_CG, MAX_CG, float(b.r_off[k]))
+
+        mass = feasible_interval(lambda m: ok(m, b.r_off), MIN_MASS, MAX_MASS, b.m)
+        return {"mass": mass, "cg_x": cg(0), "cg_y": cg(1)}
 
     def attach(
         self,
@@ -722,8 +822,9 @@ class FlightSession:
             return text
 
     # ------------------------------------------------------------------ reading
-    def snapshot(self) -> Snapshot:
-        """The state to draw now (copied)."""
+    def snapshot(self, full: bool = True) -> Snapshot:
+        """The state to draw now (copied); without ``full`` the texts (status line, limits)
+        are left empty, for a frame that only moves the vehicle."""
         with self.lock:
             f = self.flight
             ref = f.scenario.reference.sample(np.array([f.t]))[0]
@@ -746,9 +847,11 @@ class FlightSession:
                 pendulum=f.pendulum_now(),
                 ghosts=ghosts,
                 version=self.version,
-                status=self.status_text(),
+                status=self.status_text() if full else "",
                 playing=self.playing,
                 lesson_progress=progress,
+                limits=self.limits_now() if full else (),
+                rotors_at_limit=tuple(bool(v) for v in self._rotors_at_limit),
             )
 
     def plot_window(self, frame: int, points: int) -> tuple[np.ndarray, np.ndarray]:
@@ -760,11 +863,17 @@ class FlightSession:
             self._plot_cache = (frame, data)
             return data
 
-    def trails(self, points: int) -> dict[str, np.ndarray]:
-        """Flown and reference trails (and each ghost's) over the plot span, (points, 3) [m]."""
+    def trails(self, window: np.ndarray, points: int) -> dict[str, np.ndarray]:
+        """Flown and reference trails (and each ghost's) over the plot span, (points, 3) [m].
+
+        Args:
+            window: the plot window (:meth:`plot_window` values), which the vehicle's own
+                trails are taken from (evenly spaced rows), so it is computed once a frame.
+            points: points per trail.
+        """
         with self.lock:
-            _, values = self.history.window(PLOT_SPAN, points)
-            out = {"flown": values[:, 0:3].copy(), "reference": values[:, 3:6].copy()}
+            rows = np.linspace(0, len(window) - 1, points).round().astype(int)
+            out = {"flown": window[rows, 0:3], "reference": window[rows, 3:6]}
             for name, h in self.ghost_trails.items():
                 out[name] = h.sample(points)[:, 1:4]
             step = self.replay_step()

@@ -11,7 +11,7 @@ meanwhile are kept: :func:`swap_base` exchanges the bare vehicle inside the curr
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -171,3 +171,26 @@ def display_size(payload: RigidPayload) -> tuple[float, float, float]:
         return tuple(float(v) for v in payload.size)
     edge = 0.03 * (payload.mass / 0.063) ** (1.0 / 3.0)
     return (edge, edge, edge)
+
+
+def feasible_interval(
+    ok: Callable[[float], bool], lo: float, hi: float, at: float, tol: float = 1e-5
+) -> tuple[float, float]:
+    """The interval around ``at`` within [lo, hi] where ``ok`` holds (bisection to ``tol``).
+
+    ``ok`` is assumed to hold on one interval (hover feasibility over the mass, or over one
+    CG component, is convex: the rotor forces are affine in each). If it does not hold at
+    ``at``, the whole of [lo, hi] is returned.
+    """
+    if not ok(at):
+        return lo, hi
+
+    def edge(inside: float, outside: float) -> float:
+        if ok(outside):
+            return outside
+        while abs(outside - inside) > tol:
+            mid = 0.5 * (inside + outside)
+            inside, outside = (mid, outside) if ok(mid) else (inside, mid)
+        return inside
+
+    return edge(at, lo), edge(at, hi)

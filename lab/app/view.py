@@ -3,16 +3,20 @@
 Layout of a browser (all of it per client, so each browser has its own flight):
 
 - the 3D scene in the middle: the vehicle (:mod:`lab.app.scene`), its overlays and the
-  ghosts (:mod:`lab.app.overlays`), with a camera that follows (optional);
-- the control panel docked on the right, tabs **Fly** (:class:`~lab.app.controls.FlyTab`),
-  **Vehicle** (:class:`~lab.app.controls.VehicleTab`), **L1**
-  (:class:`~lab.app.tuning.L1Tab`) and **Lesson** (:class:`~lab.app.lessons.LessonTab`);
+  ghosts (:mod:`lab.app.overlays`), with a camera that follows (optional) and frames all of
+  a lesson's ghosts (:mod:`lab.app.framing`);
+- the control panel docked on the right, tabs **Fly** (the start-here card, the legend of
+  the 3D view, :class:`~lab.app.controls.FlyTab`), **Vehicle**
+  (:class:`~lab.app.controls.VehicleTab`), **L1** (:class:`~lab.app.tuning.L1Tab`) and
+  **Lesson** (:class:`~lab.app.lessons.LessonTab`);
 - a panel docked on the left, tabs **Plots** (:class:`~lab.app.panels.LivePlots`) and
   **Analysis** (:class:`~lab.app.analysis_panel.AnalysisPanel`).
 
-:meth:`ClientView.refresh` is called by the lab's display thread; it draws the pose every
-tick and the plots, trails and text every ``plot_every`` ticks. GUI callbacks run in
-viser's pool and act on the session through :meth:`ClientView.run`.
+:meth:`ClientView.refresh` is called by the lab's display thread; it hands on the typed and
+dragged numbers that are due (:class:`~lab.app.inputs.Ticker`), then draws the pose every
+tick and the plots, trails and text every ``plot_every`` ticks, each frame as one batch of
+messages. GUI callbacks run in viser's pool and act on the session through
+:meth:`ClientView.run`, which refuses a follower's change to the presenter's flight.
 """
 
 from __future__ import annotations
@@ -21,7 +25,6 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from concurrent.futures import Executor
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,9 +33,14 @@ import viser
 from lab.analysis.load_limits import LoadLimitMap, hover_feasibility
 from lab.app.analysis_panel import AnalysisPanel
 from lab.app.controls import FlyTab, VehicleTab
+from lab.app.framing import camera_axes, fit_distance
+from lab.app.guide import LEGEND, START_HERE
+from lab.app.inputs import STYLE, Ticker, refusal
+from lab.app.jobs import Jobs
 from lab.app.lessons import LessonTab
 from lab.app.overlays import VehicleOverlays
 from lab.app.panels import PLOT_POINTS, LivePlots
+from lab.app.presenter import Mode
 from lab.app.scene import QuadGeometry, QuadScene
 from lab.app.session import FlightSession, Snapshot
 from lab.app.tuning import L1Tab
@@ -44,17 +52,15 @@ if TYPE_CHECKING:
     from lab.app.server import LabApp
 
 #: trail points drawn per trail
-TRAIL_POINTS = 120
+TRAIL_POINTS = 100
 #: camera: offset from the vehicle when a browser connects [m] (inertial)
 CAMERA_OFFSET = np.array([1.25, -1.75, 0.75])
 #: the camera moves when the vehicle moved more than this since the last move [m]
 FOLLOW_DEADBAND = 0.01
-#: the camera backs off by this factor while ghosts fly beside the vehicle
-GHOST_ZOOM = 1.35
 #: widths of the docked panels [px]
 CONTROL_WIDTH = 340
 PLOTS_WIDTH = 380
-#: the load-limit map is redrawn at most this often [s]
+#: the load-limit map and the hover ranges are redrawn at most this often [s]
 LOAD_MAP_PERIOD = 0.5
 #: identical notifications within this time are shown once [s]
 NOTIFY_DEDUP = 2.0
@@ -82,23 +88,28 @@ class ClientView:
         geometry: QuadGeometry,
         plants: dict[int, object],
         load_map: LoadLimitMap,
-        jobs: Executor,
+        jobs: Jobs,
         lesson: str | None = None,
     ) -> None:
         self.app = app
         self.client = client
         self._session = session
         self.closed = False
+        self.ticker = Ticker()
+        self.in_control = True
         self._lock = threading.RLock()  # a change may be drawn from inside a redraw
         self._version = -1
         self._epoch = -1
+        self._notice_epoch = session.notice_epoch
         self._last_t: float | None = None
+        self._spin_dt = 0.0
         self._follow_at: np.ndarray | None = None
-        self._ghosts_followed = 0
+        self._lanes_framed: tuple[str, ...] = ()
+        self._distance_before_ghosts: float | None = None
         self._load_at = 0.0
         self._load_dirty = True
+        self._feasibility = ""
         self._notified: dict[str, float] = {}
-        self._notice_epoch = session.notice_epoch
         self._controller = session.controller
         self.frames = 0
         airframe = session.airframe
@@ -110,9 +121,14 @@ class ClientView:
         )
         gui = client.gui
         with client.atomic():
+            gui.add_html(STYLE)
             main = gui.add_tab_group()
             with main.add_tab("Fly", viser.Icon.DRONE):
-                self.fly = FlyTab(gui, self, lambda on: app.present(self, on))
+                with gui.add_folder("Start here", expand_by_default=True):
+                    gui.add_markdown(START_HERE)
+                with gui.add_folder("What you see in 3D", expand_by_default=False):
+                    gui.add_markdown(LEGEND)
+                self.fly = FlyTab(gui, self, lambda what: app.present(self, what))
             with main.add_tab("Vehicle", viser.Icon.BOX):
                 self.vehicle = VehicleTab(gui, self, airframe)
             with main.add_tab("L1", viser.Icon.ADJUSTMENTS):
@@ -124,8 +140,9 @@ class ClientView:
                 self.plots = LivePlots(gui, rot.F_min, rot.F_max, session.controller)
             with self.panel.add_tab("Analysis", viser.Icon.WAVE_SINE):
                 self.analysis = AnalysisPanel(
-                    gui, airframe, plants, load_map, jobs, self._observability_point
-                )
+                    gui, airframe, plants, load_map, jobs, self._observability_point,
+                    self.ticker, self.notify,
+                )  # fmt: skip
         gui.main_panel.dock_right()
         gui.main_panel.set_width(CONTROL_WIDTH)
         self.panel.dock_left()
@@ -149,6 +166,15 @@ class ClientView:
             self._last_t = None
             self._load_dirty = True
 
+    def show_mode(self, mode: Mode) -> None:
+        """This browser's place in the classroom: its mode line, its presenter buttons, and
+        whether its controls may change the flight it shows."""
+        with self._lock:
+            self.in_control = mode.in_control
+            self.fly.show_mode(mode.text, mode.buttons, mode.in_control)
+            for control in (*self.vehicle.owned, *self.tuning.owned, *self.lessons.owned):
+                control.disabled = not mode.in_control  # type: ignore[attr-defined]
+
     # ------------------------------------------------------------------ actions
     def run(self, action: Callable[[FlightSession], object], what: str) -> bool:
         """Apply ``action`` to the session; an impossible value becomes a notification.
@@ -156,14 +182,18 @@ class ClientView:
         Returns:
             Whether the change was applied.
         """
+        if not self.in_control:
+            self.notify(
+                "The presenter controls this flight",
+                "You follow the presenter's flight: only the presenter changes it. "
+                "'Fly my own flight' (Fly tab, Classroom) lets you try things yourself.",
+                "orange",
+            )
+            return False
         try:
             action(self.session)
         except ParameterError as exc:
-            self.notify(
-                f"Not applied: {what}",
-                f"{exc}. The flight goes on unchanged.",
-                "red",
-            )
+            self.notify(*refusal(what, exc.reason), "red")
             return False
         except Exception as exc:  # a bug: this browser's flight starts again, the rest fly on
             traceback.print_exc()
@@ -181,10 +211,11 @@ class ClientView:
             if self.closed:
                 return
             snap = self.session.snapshot()
-            if snap.version != self._version:
-                self._version = snap.version
-                self._structure(snap)
-            self.fly.show(snap)
+            with self.client.atomic():
+                if snap.version != self._version:
+                    self._version = snap.version
+                    self._structure(snap)
+                self.fly.show(snap)
 
     def notify(self, title: str, body: str, color: str = "blue") -> None:
         """A notification in this browser (identical ones within 2 s are shown once)."""
@@ -226,72 +257,117 @@ class ClientView:
         cam.look_at = tuple(float(v) for v in target)
         self._follow_at = np.array(target, dtype=float)
 
+    def _visible_fraction(self) -> tuple[float, float]:
+        """The canvas's aspect and the fraction of its width the docked panels leave."""
+        cam = self.client.camera
+        try:
+            width, height = cam.image_width, cam.image_height
+        except AssertionError:  # no camera message yet
+            return 1.6, 0.5
+        if width <= 0 or height <= 0:
+            return 1.6, 0.5
+        return width / height, max(0.2, (width - CONTROL_WIDTH - PLOTS_WIDTH) / width)
+
     def _follow(self, target: np.ndarray) -> None:
         """Keep the camera's offset from the vehicle (the user may orbit and zoom), moving it
-        with the vehicle; back off when ghosts fly beside it and come closer when they go."""
+        with the vehicle; with ghosts, look at the middle of them all and back off until all
+        are in the middle of the window (between the panels), and come back when they go."""
         if not self.fly.follow.value:
             self._follow_at = None
             return
-        n_ghosts = len(self.overlays.lanes)
-        target = target + self.overlays.centre_offset
-        zoom = 1.0
-        if (n_ghosts > 0) != (self._ghosts_followed > 0):
-            zoom = GHOST_ZOOM if n_ghosts > 0 else 1.0 / GHOST_ZOOM
-            self._ghosts_followed = n_ghosts
-        elif (
-            self._follow_at is not None
-            and float(np.linalg.norm(target - self._follow_at)) <= FOLLOW_DEADBAND
+        ghosts = self.overlays.ghost_positions()
+        cam = self.client.camera
+        offset = np.asarray(cam.position) - np.asarray(cam.look_at)
+        distance = float(np.linalg.norm(offset))
+        names = tuple(sorted(ghosts))
+        changed = names != self._lanes_framed
+        if ghosts:
+            points = np.vstack([target, *ghosts.values()])
+            centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+            back, right, up = camera_axes(cam.position, cam.look_at)
+            aspect, visible = self._visible_fraction()
+            need = fit_distance(points, centre, back, right, up, cam.fov, aspect, visible)
+            if changed and self._distance_before_ghosts is None:
+                self._distance_before_ghosts = distance
+            new_distance = need if changed else max(distance, need)
+        else:
+            centre = target
+            new_distance = distance
+            if changed and self._distance_before_ghosts is not None:
+                new_distance = self._distance_before_ghosts
+                self._distance_before_ghosts = None
+        self._lanes_framed = names
+        if (
+            not changed
+            and self._follow_at is not None
+            and float(np.linalg.norm(centre - self._follow_at)) <= FOLLOW_DEADBAND
+            and new_distance <= distance * 1.01
         ):
             return
-        cam = self.client.camera
-        offset = (np.asarray(cam.position) - np.asarray(cam.look_at)) * zoom
+        direction = offset / max(distance, 1e-9)
         with self.client.atomic():
-            cam.position = tuple(float(v) for v in target + offset)
-            cam.look_at = tuple(float(v) for v in target)
-        self._follow_at = target.copy()
+            cam.position = tuple(float(v) for v in centre + direction * new_distance)
+            cam.look_at = tuple(float(v) for v in centre)
+        self._follow_at = np.array(centre, dtype=float)
 
     # ------------------------------------------------------------------ drawing
     def refresh(self, frame: int, plot: bool) -> None:
-        """Draw one display frame (and, if ``plot``, the slower parts)."""
+        """Draw one display frame (and, if ``plot``, the slower parts), as one batch."""
+        self.ticker.tick()  # outside the lock: a due value is applied like a browser's change
         with self._lock:
             if self.closed:
                 return
             s = self.session
-            snap = s.snapshot()
+            snap = s.snapshot(full=plot)
             dt = 0.0 if self._last_t is None else max(0.0, snap.t - self._last_t)
             self._last_t = snap.t
-            if snap.version != self._version:
-                self._version = snap.version
-                self._structure(snap)
-            x = snap.x
-            wxyz = euler_to_quaternion_wxyz(x[3], x[4], x[5])
             with self.client.atomic():
-                self.quad.set_pose(x[:3], wxyz)
-                self.quad.spin(snap.forces, dt)
-                self.quad.set_reference(snap.reference)
-                self.overlays.set_thrust(snap.forces)
-                self.overlays.set_pendulum(snap.pendulum, x)
-                self.overlays.set_ghosts(snap.ghosts, snap.reference)
+                if snap.version != self._version:
+                    self._version = snap.version
+                    self._structure(snap)
+                self._draw(snap, dt)
+                if plot:
+                    self._draw_slow(frame, snap)
             self.frames += 1
-            if not plot:
-                return
-            grid, values = s.plot_window(frame, PLOT_POINTS)
-            self.plots.update(grid, values, snap.controller)
-            self.overlays.set_trails(s.trails(TRAIL_POINTS))
-            self.fly.show(snap)
-            self.lessons.show(snap, s)
-            self._follow(np.asarray(x[:3], dtype=float))
-            if s.settings_epoch != self._epoch and s.settings_source is not self:
-                self.sync_settings()
-            self._epoch = s.settings_epoch
-            if s.notice_epoch != self._notice_epoch:
-                self._notice_epoch = s.notice_epoch
-                self.notify(*s.notice, color="orange")
-            now = time.monotonic()
-            if self._load_dirty and now - self._load_at > LOAD_MAP_PERIOD:
-                self._load_dirty = False
-                self._load_at = now
-                self.analysis.set_truth(snap.truth)
+
+    def _draw(self, snap: Snapshot, dt: float) -> None:
+        x = snap.x
+        wxyz = euler_to_quaternion_wxyz(x[3], x[4], x[5])
+        self.quad.set_pose(x[:3], wxyz)
+        self._spin_dt += dt
+        self.quad.set_reference(snap.reference)
+        self.overlays.set_pendulum(snap.pendulum, x)
+        self.overlays.set_ghosts(snap.ghosts, snap.reference)
+
+    def _draw_slow(self, frame: int, snap: Snapshot) -> None:
+        s = self.session
+        # the rotors turn and the thrust arrows change at the slower rate (a propeller turns
+        # too fast to follow anyway), and with many browsers the rotors stand still: their
+        # four orientations were the costliest part of a frame (see SPIN_BROWSERS)
+        if self.app.spin_rotors:
+            self.quad.spin(snap.forces, self._spin_dt)
+        self._spin_dt = 0.0
+        self.overlays.set_thrust(snap.forces, snap.rotors_at_limit)
+        self.overlays.set_limits(snap.limits)
+        grid, values = s.plot_window(frame, PLOT_POINTS)
+        self.plots.update(grid, values, snap.controller, snap.limits)
+        self.overlays.set_trails(s.trails(values, TRAIL_POINTS))
+        self.fly.show(snap)
+        self.lessons.show(snap, s)
+        self.vehicle.show(snap, self._feasibility)
+        self._follow(np.asarray(snap.x[:3], dtype=float))
+        if s.settings_epoch != self._epoch and s.settings_source is not self:
+            self.sync_settings()
+        self._epoch = s.settings_epoch
+        if s.notice_epoch != self._notice_epoch:
+            self._notice_epoch = s.notice_epoch
+            self.notify(*s.notice, color="orange")
+        now = time.monotonic()
+        if self._load_dirty and now - self._load_at > LOAD_MAP_PERIOD:
+            self._load_dirty = False
+            self._load_at = now
+            self.analysis.set_truth(snap.truth)
+            self.vehicle.show_ranges(s.hover_ranges())
 
     def _structure(self, snap: Snapshot) -> None:
         """Redraw what changes rarely: CG, ellipsoid, payloads, readout, load-map marker."""
@@ -301,8 +377,8 @@ class ClientView:
             self._controller = snap.controller
             self.tuning.follow_controller(snap.controller)
             self.analysis.set_tuning(self.session.l1_configs["velocity"], snap.controller)
-        feas = hover_feasibility(snap.truth, self.session.airframe.rotor)
-        self.vehicle.show(snap, feas.message)
+        self._feasibility = hover_feasibility(snap.truth, self.session.airframe.rotor).message
+        self.vehicle.show(snap, self._feasibility)
         self._load_dirty = True
 
     def close(self) -> None:

@@ -10,6 +10,7 @@ viser-notes P12); ``SHADOWS=1`` turns them on.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -17,7 +18,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import pytest
-from playwright.sync_api import BrowserContext, Page, sync_playwright
+from playwright.sync_api import BrowserContext, Locator, Page, sync_playwright
 
 from lab.app.server import LabApp
 from lab.app.session import FlightSession
@@ -35,7 +36,7 @@ CHROME_ARGS = [
     "--disable-sync",
     "--enable-unsafe-swiftshader",
 ]
-VIEWPORT = {"width": 1280, "height": 800}
+VIEWPORT = {"width": 1440, "height": 900}
 #: generous deadlines: the 2-core machine is shared and SwiftShader is slow (P12, P19) [s]
 STARTUP_TIMEOUT = 90.0
 
@@ -47,6 +48,27 @@ def wait_until(predicate: Callable[[], object], timeout: float, what: str) -> No
         if time.monotonic() > deadline:
             pytest.fail(f"timed out after {timeout:.0f} s waiting for: {what}")
         time.sleep(0.05)
+
+
+def row_input(page: Page, label: str, below: bool = False) -> Locator:
+    """The text input of the GUI row labelled exactly ``label``; ``below``: of the row under
+    it (a slider's text box, lab.app.inputs.LiveNumber).
+
+    viser wraps each GUI element in a padded box; a text input has no id to find it by.
+    """
+    lab = page.locator("label").filter(has_text=re.compile(rf"^{re.escape(label)}$")).first
+    row = lab.locator("xpath=ancestor::div[contains(@style, 'padding-bottom: 0.5em')][1]")
+    if below:
+        row = row.locator("xpath=following-sibling::div[1]")
+    return row.locator("input").first
+
+
+def type_like_a_person(box: Locator, text: str) -> None:
+    """Replace a box's text key by key, as someone typing (120 ms a key)."""
+    box.click()
+    box.press("Control+a")
+    box.press("Backspace")
+    box.press_sequentially(text, delay=120)
 
 
 def chromium_executable() -> str:

@@ -22,7 +22,7 @@ from playwright.sync_api import BrowserContext, Locator, Page, expect
 from lab.app.panels import PLOT_POINTS
 from lab.app.server import LabApp
 from lab.app.vehicle import with_mass
-from tests.app.conftest import Browser, open_lab, wait_until
+from tests.app.conftest import Browser, open_lab, row_input, wait_until
 
 pytestmark = [
     pytest.mark.browser,
@@ -102,11 +102,9 @@ def choose(page: Page, label: str, option: str) -> None:
     page.get_by_role("option", name=option, exact=True).click()
 
 
-def slider_input(page: Page, label: str) -> Locator:
-    """The text box that goes with the slider labelled exactly ``label``."""
-    lab = page.locator("label").filter(has_text=re.compile(rf"^{re.escape(label)}$"))
-    uuid = lab.first.get_attribute("for")
-    return page.locator(f"[id='{uuid}'] + div input")
+def slider_box(page: Page, label: str) -> Locator:
+    """The text box under the slider labelled exactly ``label`` (lab.app.inputs)."""
+    return row_input(page, label, below=True)
 
 
 def screenshot(page: Page, name: str) -> Path:
@@ -169,26 +167,27 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
         expect(page.get_by_label(label, exact=True)).to_be_visible()
     tab(page, "Vehicle")
     expect(page.locator("label").filter(has_text=re.compile(r"^mass \[kg\]$"))).to_be_visible()
-    expect(page.get_by_label("Jzz [1e-3 kg m^2]")).to_have_value("4.8")
-    for name in ("Apply inertia", "Attach payload", "Detach"):
+    expect(slider_box(page, "I3 [1e-3 kg m^2]")).to_have_value("4.8")
+    for name in ("Attach payload", "Detach"):
         expect(page.get_by_role("button", name=name, exact=True)).to_be_visible()
     expect(page.get_by_text("hover is feasible").first).to_be_visible()
     page.get_by_text("Response to commands (estimates)").click()  # a folder, closed at first
-    expect(slider_input(page, "command delay [s]")).to_have_value("0.1")
-    expect(slider_input(page, "tilt lag [s]")).to_have_value("0.05")
+    expect(slider_box(page, "command delay [s]")).to_have_value("0.1")
+    expect(slider_box(page, "tilt lag [s]")).to_have_value("0.05")
     tab(page, "L1")
-    expect(page.get_by_label("omega_c [rad/s]")).to_have_value("1.8")
-    expect(page.get_by_label("predictor pole m [1/s]")).to_have_value("2.1")
+    expect(slider_box(page, "omega_c [rad/s]")).to_have_value("1.8")
+    expect(slider_box(page, "predictor pole m [1/s]")).to_have_value("2.1")
     expect(page.get_by_role("button", name="Thesis defaults")).to_be_visible()
     tab(page, "Lesson")
     expect(page.get_by_label("lesson", exact=True)).to_be_visible()
     expect(page.get_by_role("button", name="Run lesson")).to_be_visible()
-    # the plots: six charts on a fixed 10 s window relative to now (P7, P8)
+    # the plots: seven charts on a fixed 10 s window relative to now (P7, P8)
     tab(page, "Plots")
-    wait_until(lambda: len(page.evaluate(_UPLOTS_JS)) >= 6, 60, "six uPlot charts mounted")
+    wait_until(lambda: len(page.evaluate(_UPLOTS_JS)) >= 7, 60, "seven uPlot charts mounted")
     charts = page.evaluate(_UPLOTS_JS)
     titles = {c["title"] for c in charts}
-    for t in ("x: position", "y: position", "z: position", "sigma_hat", "u per axis", "rotor"):
+    for t in ("x: position", "y: position", "z: position", "sigma_hat", "u per axis", "rotor",
+              "commands"):  # fmt: skip
         assert any(title.startswith(t) for title in titles), (t, titles)
     for c in charts:
         assert c["len"] == PLOT_POINTS
@@ -215,9 +214,7 @@ def test_mass_slider_changes_the_flight(browser: Browser) -> None:
     wait_until(lambda: chart(page, "rotor") is not None, 30, "the rotor-force chart")
     assert chart(page, "rotor")["last"][1] < 1.2  # about m g / 4 = 1.05 N in hover
     tab(page, "Vehicle")
-    box = slider_input(page, "mass [kg]")
-    box.fill("0.6")
-    box.press("Enter")
+    slider_box(page, "mass [kg]").fill("0.6")
     wait_until(lambda: abs(s.base.m - 0.6) < 1e-9, 30, "the mass change to reach the flight")
     assert s.flight.truth_now().m == pytest.approx(0.6)
     expect(page.get_by_text(re.compile(r"m = 0\.600 kg, r_off"))).to_be_visible()
@@ -264,23 +261,22 @@ def test_impossible_values_notify_and_the_flight_continues(browser: Browser) -> 
     ensure_playing(browser)
     J_before = s.base.J.copy()
     tab(page, "Vehicle")
-    page.get_by_label("Jzz [1e-3 kg m^2]").fill("10")
-    page.get_by_role("button", name="Apply inertia").click()
+    slider_box(page, "I3 [1e-3 kg m^2]").fill("10")
     expect(page.get_by_text("triangle inequality").first).to_be_visible(timeout=30_000)
-    expect(page.get_by_text("The flight goes on unchanged").first).to_be_visible()
+    expect(page.get_by_text("Nothing changed").first).to_be_visible()
+    expect(slider_box(page, "I3 [1e-3 kg m^2]")).to_have_value("4.8")  # the box as it was
     assert np.array_equal(s.base.J, J_before)
     assert np.array_equal(s.flight.truth_now().J, J_before)
     t0 = s.flight.t
     wait_until(lambda: s.flight.t > t0 + 0.5, 30, "the flight to go on")
     assert s.flight.running
-    page.get_by_label("Jzz [1e-3 kg m^2]").fill("4.8")
     # an impossible tuning: omega_c <= 0
     tab(page, "L1")
-    page.get_by_label("omega_c [rad/s]").fill("-1")
+    slider_box(page, "omega_c [rad/s]").fill("-1")
     expect(page.get_by_text("the filter cutoff must be > 0").first).to_be_visible(timeout=30_000)
     assert s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8)
-    # a possible one is applied at once, and the analysis follows
-    page.get_by_label("omega_c [rad/s]").fill("1.5")
+    # a possible one is applied, and the analysis follows
+    slider_box(page, "omega_c [rad/s]").fill("1.5")
     wait_until(
         lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.5),
         30,

@@ -10,8 +10,10 @@ import viser
 
 from lab.app.overlays import SATURATED_COLOR, THRUST_COLOR, VehicleOverlays
 from lab.app.scene import load_geometry
+from lab.control.onboard import OnboardParams
 from lab.model.airframe import load_airframe
 from lab.model.pendulum import SuspendedPayload
+from lab.sim.limits import VehicleLimits, rotors_at_limit
 
 
 @pytest.fixture(scope="module")
@@ -23,16 +25,27 @@ def overlays() -> Iterator[VehicleOverlays]:
 
 
 def test_thrust_arrows_turn_red_at_a_limit_and_back(overlays: VehicleOverlays) -> None:
+    limits = VehicleLimits.of(OnboardParams(), load_airframe().rotor)
     hover = np.full(4, 1.05)
-    overlays.set_thrust(hover)
+    overlays.set_thrust(hover, rotors_at_limit(hover, limits))
     assert np.all(overlays.thrust.colors == np.array(THRUST_COLOR, dtype=np.uint8))
     at_limit = hover.copy()
     at_limit[2] = overlays.F_max
-    overlays.set_thrust(at_limit)
+    overlays.set_thrust(at_limit, rotors_at_limit(at_limit, limits))
     assert np.all(overlays.thrust.colors[2] == np.array(SATURATED_COLOR, dtype=np.uint8))
     assert np.all(overlays.thrust.colors[0] == np.array(THRUST_COLOR, dtype=np.uint8))
-    overlays.set_thrust(hover)
+    overlays.set_thrust(hover, rotors_at_limit(hover, limits))
     assert np.all(overlays.thrust.colors == np.array(THRUST_COLOR, dtype=np.uint8))
+
+
+def test_the_vehicle_glows_and_says_which_limit_while_it_is_at_one(
+    overlays: VehicleOverlays,
+) -> None:
+    overlays.set_limits(("climb-rate command at its limit (1 m/s) for 2.0 s",))
+    assert overlays.limit.visible and overlays.limit_label.visible
+    assert overlays.limit_label.text == "AT LIMIT: climb-rate command at its limit (1 m/s)"
+    overlays.set_limits(())
+    assert not overlays.limit.visible and not overlays.limit_label.visible
 
 
 def test_the_bob_shows_while_it_hangs_and_hides_when_it_is_gone(overlays: VehicleOverlays) -> None:

@@ -11,7 +11,11 @@ import pytest
 from lab.app.server import LabApp
 from tests.app.virtual_browser import VirtualBrowser, wait_for
 
-pytestmark = pytest.mark.load
+pytestmark = [
+    pytest.mark.load,
+    # a browser that has gone still gets the display thread's updates until viser reports it
+    pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection"),
+]
 
 
 async def connect(app: LabApp, n: int) -> list[VirtualBrowser]:

@@ -98,7 +98,7 @@ def test_history_keeps_a_constant_window() -> None:
     grid, values = h.window(PLOT_SPAN, 50)
     assert grid[0] == -PLOT_SPAN and grid[-1] == 0.0 and values.shape == (50, 2)
     assert values[-1].tolist() == [5.0, 6.0] and values[0].tolist() == [1.0, 2.0]
-    assert len(COLUMNS) == 16
+    assert len(COLUMNS) == 19
 
 
 def test_history_window_interpolates_like_numpy_across_the_wrap() -> None:
@@ -329,3 +329,35 @@ def test_a_failed_flight_is_given_the_thesis_vehicle_and_a_message() -> None:
     assert s.flight.payloads == () and s.base.almost_equal(s.airframe.mass, 1e-12)
     fly(s, 0.5)
     assert s.flight.running
+
+
+def can_hover(s: FlightSession, base) -> bool:
+    """The core's hover check (trim forces, eq. 4.48) of the session's vehicle on ``base``."""
+    from lab.model.equilibrium import hover_trim
+
+    truth = swap_base(s.flight.truth_now(), s.base, base)
+    return hover_trim(truth, s.airframe.rotor).feasible
+
+
+def test_the_hover_ranges_end_where_the_core_says_the_rotors_cannot_hover() -> None:
+    from lab.analysis.load_limits import mass_limits_closed_form
+
+    s = FlightSession()
+    rot = s.airframe.rotor
+    ranges = s.hover_ranges()
+    m_min, m_max = (float(v) for v in mass_limits_closed_form(rot, 0.0, 0.0))  # CG centred
+    assert ranges["mass"] == pytest.approx((m_min, m_max), abs=1e-4)
+    # eq. 4.48 with the "+" layout: the worst rotor carries m g (1/4 +- |r_x| / (2 l))
+    mg, l = s.base.m * 9.81, rot.arm_length
+    edge = 2.0 * l * min(rot.F_max / mg - 0.25, 0.25 - rot.F_min / mg)
+    assert ranges["cg_x"] == pytest.approx((-edge, edge), abs=1e-4)
+    assert ranges["cg_y"] == pytest.approx((-edge, edge), abs=1e-4)
+    # the trim forces of eq. 4.48 (the core's hover check) agree at the edges
+    assert can_hover(s, with_cg(s.base, (edge - 1e-3, 0.0, 0.0)))
+    assert not can_hover(s, with_cg(s.base, (edge + 1e-3, 0.0, 0.0)))
+    assert not can_hover(s, with_mass(s.base, m_max + 1e-3))
+    s.attach("clamp", 0.063, s.airframe.leg("aft_right"))  # the payload moves the limits
+    top = s.hover_ranges()["mass"][1]
+    assert top < m_max - 0.05
+    assert can_hover(s, with_mass(s.base, top - 1e-3))
+    assert not can_hover(s, with_mass(s.base, top + 1e-3))

@@ -18,7 +18,11 @@ import pytest
 from lab.app.server import LabApp
 from tests.app.virtual_browser import VirtualBrowser
 
-pytestmark = pytest.mark.load
+pytestmark = [
+    pytest.mark.load,
+    # a browser that has gone still gets the display thread's updates until viser reports it
+    pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection"),
+]
 
 SECONDS = float(os.environ.get("L1LAB_SOAK_S", "40"))
 WAVE = 5  # browsers per wave
