@@ -10,7 +10,8 @@ here, and a slider's own box is hidden (:data:`STYLE`) in favour of the text box
 - :class:`LiveNumber`, a slider and its box for a value that flies live (mass, CG, inertia,
   L1 tuning, the response to commands). A dragged slider is applied at once and then at
   most every :data:`DRAG_PERIOD` s (:class:`~lab.app.pacing.Pacer`); typed text once it
-  has not changed for :data:`TYPING_PAUSE` s, so the flight never gets a value mid-typing.
+  has not changed for :data:`TYPING_PAUSE` s, so the flight never gets a value mid-typing
+  (text on its way to a number, like "" or "0.", waits :data:`UNFINISHED_PAUSE` s).
   A refused value (the core's :class:`~lab.model.errors.ParameterError`, or text that is
   not a number) leaves the flight, the slider and the box as they were; the notification
   says why. A value applied otherwise than typed is shown as it was applied.
@@ -35,7 +36,10 @@ from lab.app.pacing import NOTHING, Pacer
 from lab.model.errors import ParameterError
 
 #: typed text is read once it has stood this long [s]
-TYPING_PAUSE = 0.8
+TYPING_PAUSE = 1.2
+#: text that is still on its way to a number ("", "-", "0.", "1e") waits this long before
+#: the box shows the flown value again [s]
+UNFINISHED_PAUSE = 4.0
 #: a dragged slider is applied at most this often [s]
 DRAG_PERIOD = 0.1
 #: a refused drag snaps back once the slider has been still this long [s]
@@ -80,6 +84,13 @@ def parse_numbers(text: str, n: int, what: str) -> tuple[float, ...]:
         except ValueError:
             raise ParameterError(what, text, f"'{p}' is not a number") from None
     return tuple(values)
+
+
+def unfinished(text: str) -> bool:
+    """Whether typed text is still on its way to a number: empty, a sign, a trailing "."
+    or exponent ("", "-", "0.", "1e", "2e-")."""
+    t = text.strip()
+    return t in ("", "-", "+", ".") or t.endswith((".", "e", "E", "e-", "E-", "e+", "E+"))
 
 
 def refusal(what: str, reason: str) -> tuple[str, str]:
@@ -164,7 +175,7 @@ class LiveNumber:
 
     # ------------------------------------------------------------------ browser events
     def _dragged(self, event: viser.GuiEvent) -> None:
-        if event.client is None:  # our own assignment (viser-notes P16)
+        if event.client is None:  # our own assignment (see docs/viser-notes.md)
             return
         value = self._drag.offer(float(self.slider.value), time.monotonic())
         if value is not NOTHING:
@@ -182,7 +193,8 @@ class LiveNumber:
         dragged = self._drag.due(now)
         if dragged is not NOTHING:
             self._try(float(dragged), dragged=True)  # type: ignore[arg-type]
-        typed = self._typed.due(now)
+        pause = UNFINISHED_PAUSE if unfinished(str(self._typed.peek())) else None
+        typed = self._typed.due(now, pause)
         if typed is not NOTHING:
             self._typed_text(str(typed))
         with self.lock:

@@ -60,13 +60,21 @@ class Pacer:
             self._changed_at = now
             return NOTHING
 
-    def due(self, now: float) -> object:
-        """The pending value if its time has come at ``now`` [s], else NOTHING."""
+    def peek(self) -> object:
+        """The pending value (NOTHING if none), left pending."""
+        return self._value
+
+    def due(self, now: float, period: float | None = None) -> object:
+        """The pending value if its time has come at ``now`` [s], else NOTHING.
+
+        Args:
+            period: this once, a longer (or shorter) period than the pacer's own [s].
+        """
         with self._lock:
             if self._value is NOTHING:
                 return NOTHING
             since = (now - self._acted_at) if self.leading else (now - self._changed_at)
-            if since < self.period:
+            if since < (self.period if period is None else period):
                 return NOTHING
             value, self._value = self._value, NOTHING
             self._acted_at = now

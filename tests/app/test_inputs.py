@@ -7,7 +7,7 @@ import threading
 
 import pytest
 
-from lab.app.inputs import parse_numbers
+from lab.app.inputs import parse_numbers, unfinished
 from lab.app.pacing import NOTHING, Pacer
 from lab.model.errors import ParameterError
 
@@ -78,3 +78,17 @@ def test_text_that_is_not_numbers_is_refused_saying_why(text: str, n: int, why: 
     with pytest.raises(ParameterError) as e:
         parse_numbers(text, n, "payload mass [kg]")
     assert e.value.reason == why and e.value.name == "payload mass [kg]"
+
+
+def test_text_on_its_way_to_a_number_is_recognised() -> None:
+    for text in ("", " ", "-", "0.", "1e", "2.5e-", "-."):
+        assert unfinished(text), text
+    for text in ("0", "0.45", "-1", "1e3", "abc"):
+        assert not unfinished(text), text
+
+
+def test_a_pacer_can_wait_longer_once() -> None:
+    p = Pacer(0.8, leading=False)
+    p.offer("0.", now=0.0)
+    assert p.peek() == "0." and p.due(1.0, period=4.0) is NOTHING and p.pending
+    assert p.due(4.0, period=4.0) == "0."
