@@ -1,7 +1,7 @@
 """Framing the camera on a group of vehicles: how far back it must be to see them all.
 
-The 3D canvas spans the whole window, but the docked panels cover its left and right
-parts; what must be seen has to fit the uncovered middle. For a pinhole camera looking
+The 3D canvas lies between the docked panels; what must be seen has to fit it, or the
+middle fraction ``visible`` of it. For a pinhole camera looking
 along ``-back`` at ``centre`` with vertical field of view ``fov``, a point at offset ``p``
 from the centre appears inside the middle fraction ``visible`` of the width if
 

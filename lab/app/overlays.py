@@ -139,7 +139,7 @@ class VehicleOverlays:
             f"{root}/limit_label",
             "AT LIMIT",
             position=(0.0, 0.0, 0.3),
-            font_screen_scale=0.8,
+            font_screen_scale=1.3,
             anchor="bottom-center",
             visible=False,
         )
@@ -242,7 +242,9 @@ class VehicleOverlays:
 
     def set_limits(self, limits: Sequence[str]) -> None:
         """The glow and the label while the vehicle is at a limit (``limits`` in words)."""
-        text = "AT LIMIT: " + "; ".join(s.split(" for ")[0] for s in limits) if limits else ""
+        names = (s.split(" for ")[0].replace(" at its limit", "").replace(" at a limit", "")
+                 for s in limits)  # fmt: skip
+        text = "AT LIMIT: " + "; ".join(names) if limits else ""
         if text != self._limit_text:
             self._limit_text = text
             if text:

@@ -257,21 +257,19 @@ class ClientView:
         cam.look_at = tuple(float(v) for v in target)
         self._follow_at = np.array(target, dtype=float)
 
-    def _visible_fraction(self) -> tuple[float, float]:
-        """The canvas's aspect and the fraction of its width the docked panels leave."""
+    def _aspect(self) -> float:
+        """Width / height of this browser's 3D canvas (between the docked panels)."""
         cam = self.client.camera
         try:
             width, height = cam.image_width, cam.image_height
         except AssertionError:  # no camera message yet
-            return 1.6, 0.5
-        if width <= 0 or height <= 0:
-            return 1.6, 0.5
-        return width / height, max(0.2, (width - CONTROL_WIDTH - PLOTS_WIDTH) / width)
+            return 1.0
+        return width / height if width > 0 and height > 0 else 1.0
 
     def _follow(self, target: np.ndarray) -> None:
         """Keep the camera's offset from the vehicle (the user may orbit and zoom), moving it
         with the vehicle; with ghosts, look at the middle of them all and back off until all
-        are in the middle of the window (between the panels), and come back when they go."""
+        are in the 3D canvas (it lies between the docked panels), and come back when they go."""
         if not self.fly.follow.value:
             self._follow_at = None
             return
@@ -285,8 +283,7 @@ class ClientView:
             points = np.vstack([target, *ghosts.values()])
             centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
             back, right, up = camera_axes(cam.position, cam.look_at)
-            aspect, visible = self._visible_fraction()
-            need = fit_distance(points, centre, back, right, up, cam.fov, aspect, visible)
+            need = fit_distance(points, centre, back, right, up, cam.fov, self._aspect())
             if changed and self._distance_before_ghosts is None:
                 self._distance_before_ghosts = distance
             new_distance = need if changed else max(distance, need)

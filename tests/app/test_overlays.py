@@ -43,7 +43,7 @@ def test_the_vehicle_glows_and_says_which_limit_while_it_is_at_one(
 ) -> None:
     overlays.set_limits(("climb-rate command at its limit (1 m/s) for 2.0 s",))
     assert overlays.limit.visible and overlays.limit_label.visible
-    assert overlays.limit_label.text == "AT LIMIT: climb-rate command at its limit (1 m/s)"
+    assert overlays.limit_label.text == "AT LIMIT: climb-rate command (1 m/s)"
     overlays.set_limits(())
     assert not overlays.limit.visible and not overlays.limit_label.visible
 
