@@ -9,122 +9,36 @@ applies only a few display updates per second (viser-notes P12).
 from __future__ import annotations
 
 import math
-import os
 import re
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
-from playwright.sync_api import BrowserContext, Locator, Page, expect
+from playwright.sync_api import BrowserContext, expect
 
 from lab.app.panels import PLOT_POINTS
 from lab.app.server import LabApp
 from lab.app.vehicle import with_mass
-from tests.app.conftest import Browser, open_lab, row_input, wait_until
+from tests.app.conftest import Browser, open_lab, wait_until
+from tests.app.pages import (
+    SCREENSHOT_DIR,
+    UPLOTS_JS,
+    browser_pose,
+    chart,
+    choose,
+    ensure_playing,
+    scene_nodes,
+    screenshot,
+    slider_box,
+    tab,
+)
 
 pytestmark = [
     pytest.mark.browser,
     # a closing tab still gets the display thread's updates until viser reports it gone
     pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection"),
 ]
-
-SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", Path(__file__).parent / "screenshots"))
-
-_POSE_JS = "name => { const p = window.__viserMutable.nodePoseData[name];"
-_POSE_JS += " return p ? {position: Array.from(p.position), wxyz: Array.from(p.wxyz)} : null; }"
-
-#: the browser's copy of every mounted uPlot chart: title, series labels, last values
-_UPLOTS_JS = """() => {
-  const u = window.__viserTestpoints?.uplots; if (!u) return [];
-  return Object.values(u).filter(e => e.chart).map(e => {
-    const c = e.chart;
-    return {title: c.root.querySelector('.u-title')?.textContent ?? '',
-            labels: c.series.map(s => s.label), len: c.data[0].length,
-            xmin: c.scales.x.min, xmax: c.scales.x.max,
-            last: c.data.map(d => d[d.length - 1]),
-            mean: c.data.slice(1).map(d => d.slice(-100).reduce((a, b) => a + b, 0) / 100)};
-  });
-}"""
-
-
-def browser_pose(page: Page, name: str) -> dict[str, list[float]] | None:
-    """The pose the browser has applied to scene node ``name``."""
-    return page.evaluate(_POSE_JS, name)
-
-
-def scene_nodes(page: Page) -> set[str]:
-    """Names in the browser's scene tree."""
-    return set(page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
-
-
-def chart(page: Page, title_start: str) -> dict | None:
-    """The browser's copy of the uPlot chart whose title starts with ``title_start``."""
-    for c in page.evaluate(_UPLOTS_JS):
-        if c["title"].startswith(title_start):
-            return c
-    return None
-
-
-def hide_notifications(page: Page, hidden: bool = True) -> None:
-    """Hide toasts for a screenshot (P11: the SwiftShader warning covers the scene).
-
-    They are hidden with a style sheet, not removed: removing Mantine's nodes under React
-    crashes the page when a toast later closes ("removeChild ... not a child").
-    """
-    page.evaluate(
-        """hidden => {
-          let s = document.getElementById('l1lab-hide-toasts');
-          if (hidden && !s) {
-            s = document.createElement('style'); s.id = 'l1lab-hide-toasts';
-            s.textContent = '.mantine-Notification-root { visibility: hidden !important; }';
-            document.head.appendChild(s);
-          } else if (!hidden && s) { s.remove(); }
-        }""",
-        hidden,
-    )
-
-
-def tab(page: Page, name: str) -> None:
-    """Show a tab (P10: content in an inactive tab cannot be clicked).
-
-    The page is brought to the front first: a background browser tab stops rendering, and
-    viser applies its messages in the render loop (P17).
-    """
-    page.bring_to_front()
-    page.get_by_role("tab", name=name, exact=True).click()
-
-
-def choose(page: Page, label: str, option: str) -> None:
-    """Pick ``option`` in the viser dropdown labelled ``label`` (a Mantine Select)."""
-    page.get_by_label(label, exact=True).click()
-    page.get_by_role("option", name=option, exact=True).click()
-
-
-def slider_box(page: Page, label: str) -> Locator:
-    """The text box under the slider labelled exactly ``label`` (lab.app.inputs)."""
-    return row_input(page, label, below=True)
-
-
-def screenshot(page: Page, name: str) -> Path:
-    """Save a full-page screenshot into SCREENSHOT_DIR (kept by CI)."""
-    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
-    path = SCREENSHOT_DIR / name
-    page.bring_to_front()
-    hide_notifications(page)
-    try:
-        page.screenshot(path=str(path))
-    finally:
-        hide_notifications(page, hidden=False)
-    return path
-
-
-def ensure_playing(b: Browser) -> None:
-    if not b.session.playing:
-        tab(b.page, "Fly")
-        b.page.get_by_role("button", name="Play").click()
-        wait_until(lambda: b.session.playing, 30, "the lab to play")
 
 
 # ---------------------------------------------------------------------------------- tests
@@ -183,8 +97,8 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
     expect(page.get_by_role("button", name="Run lesson")).to_be_visible()
     # the plots: seven charts on a fixed 10 s window relative to now (P7, P8)
     tab(page, "Plots")
-    wait_until(lambda: len(page.evaluate(_UPLOTS_JS)) >= 7, 60, "seven uPlot charts mounted")
-    charts = page.evaluate(_UPLOTS_JS)
+    wait_until(lambda: len(page.evaluate(UPLOTS_JS)) >= 7, 60, "seven uPlot charts mounted")
+    charts = page.evaluate(UPLOTS_JS)
     titles = {c["title"] for c in charts}
     for t in ("x: position", "y: position", "z: position", "sigma_hat", "u per axis", "rotor",
               "commands"):  # fmt: skip
