@@ -30,15 +30,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from lab.model.airframe import Rotor
 from lab.model.dynamics import G_EARTH
 from lab.model.equilibrium import hover_trim
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "HoverFeasibility",
@@ -398,6 +401,8 @@ def figure_load_limits(
     Returns:
         A matplotlib Figure (no pyplot, no window; save it with ``fig.savefig``).
     """
+    from matplotlib.figure import Figure  # only for figures: the browser lab needs none
+
     fig = Figure(figsize=(6.0, 5.2), layout="constrained")
     ax = fig.subplots()
     mm = load_map.max_mass
