@@ -1,6 +1,6 @@
 """What a first-time user reads: the start-here card and the legend of the 3D view.
 
-The legend's colour chips are the colours the overlays draw with (:mod:`lab.app.overlays`),
+The legend's coloured dots are the colours the overlays draw with (:mod:`lab.app.overlays`),
 so the two cannot drift apart. No viser here.
 """
 
@@ -10,8 +10,10 @@ from lab.app.overlays import CG_COLOR, INERTIA_COLOR, LIMIT_COLOR, SATURATED_COL
 from lab.lessons.style import COLORS
 
 
-def _chip(rgb: tuple[int, int, int]) -> str:
-    return "`#{:02x}{:02x}{:02x}`".format(*rgb)
+def _chip(color: tuple[int, int, int] | str) -> str:
+    """A coloured dot (raw HTML, which viser's Markdown renders)."""
+    hex_color = color if isinstance(color, str) else "#{:02x}{:02x}{:02x}".format(*color)
+    return f"<span style='color:{hex_color}'>&#9679;</span>"
 
 
 START_HERE = """\
@@ -28,11 +30,11 @@ Three things to try:
 """
 
 LEGEND = f"""\
-- `{COLORS["reference"]}` red ball: the reference, where the vehicle should be; red line: its
-  last 10 s
-- line behind the vehicle: its last 10 s, in its controller's colour
-  (velocity L1 `{COLORS["l1_velocity"]}`, position L1 `{COLORS["l1_position"]}`, attitude L1
-  `{COLORS["l1_attitude"]}`, baseline `{COLORS["baseline"]}`)
+- {_chip(COLORS["reference"])} red ball: the reference, where the vehicle should be; red
+  line: its last 10 s
+- line behind the vehicle: its last 10 s, in its controller's colour (velocity L1
+  {_chip(COLORS["l1_velocity"])}, position L1 {_chip(COLORS["l1_position"])}, attitude L1
+  {_chip(COLORS["l1_attitude"])}, baseline {_chip(COLORS["baseline"])})
 - {_chip(CG_COLOR)} yellow ball and plumb line: the centre of gravity (CG)
 - {_chip(INERTIA_COLOR)} pale ellipsoid: the inertia, as the uniform body with the same
   principal moments

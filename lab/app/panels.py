@@ -93,6 +93,17 @@ class LivePlots:
         self.F_min, self.F_max = F_min, F_max
         self.controller = controller
         self.limits = gui.add_markdown(NO_LIMIT)
+        commands = tuple(
+            U.Series(label=name, stroke=COMMAND_COLORS[i], width=1.5)
+            for i, name in enumerate(("tilt", "climb rate", "yaw rate"))
+        )
+        clip = (
+            U.Series(label="+limit", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
+            U.Series(label="-limit", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
+        )
+        self.commands = _Chart(
+            gui, "commands / their limits (+-1: clipped)", commands + clip, 5, y_range=(-1.3, 1.3)
+        )
         self.positions = []
         for a, name in enumerate("xyz"):
             c = AXIS_COLORS[a]
@@ -122,17 +133,6 @@ class LivePlots:
         top = math.ceil(F_max * 1.1 * 2) / 2
         self.forces = _Chart(
             gui, "rotor forces and their limits", rotor_series + limits, 6, y_range=(0.0, top)
-        )
-        commands = tuple(
-            U.Series(label=name, stroke=COMMAND_COLORS[i], width=1.5)
-            for i, name in enumerate(("tilt", "climb rate", "yaw rate"))
-        )
-        clip = (
-            U.Series(label="+limit", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
-            U.Series(label="-limit", stroke=LIMIT_COLOR, width=1, dash=[4, 4]),
-        )
-        self.commands = _Chart(
-            gui, "commands / their limits (+-1: clipped)", commands + clip, 5, y_range=(-1.3, 1.3)
         )
         self.handles = [
             c.handle for c in (self.commands, *self.positions, self.sigma, self.u, self.forces)
