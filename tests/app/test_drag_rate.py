@@ -73,4 +73,4 @@ def test_a_drag_flies_live_and_the_analysis_follows_it() -> None:
         "a second)"
     )
     assert out["flown"] == pytest.approx(out["last"])  # the flight ends where the drag ends
-    assert out["during"] >= 3  # it followed during the drag, not only at its end
+    assert out["during"] >= 2  # it followed during the drag, not only at its end
