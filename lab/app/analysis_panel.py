@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import plotly.graph_objects as go
 import viser
 
-from lab.analysis.l1_closed_loop import VelocityL1Analysis, VelocityL1Params, analyze_velocity_l1
 from lab.analysis.load_limits import LoadLimitMap, hover_feasibility
-from lab.analysis.observability import observability_report
 from lab.app.inputs import LiveNumber, Ticker, refusal
 from lab.app.jobs import Jobs
 from lab.control.architectures import L1Config
@@ -31,10 +31,27 @@ from lab.model.airframe import Airframe
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 
+if TYPE_CHECKING:  # python-control and sympy take a second to import: on first use only
+    from lab.analysis.l1_closed_loop import VelocityL1Analysis
+
 BODE_COLORS = {"C": "#1f77b4", "M": "#ff7f0e", "H": "#2ca02c", "G": "#d62728", "HCF": "#9467bd"}
 ANALYSIS_AXES = {"x / y": 0, "z": 2}
 SENSORS = ("position", "attitude", "velocity", "rates")
 _PLOTLY_CONFIG = {"displayModeBar": False}
+
+
+@dataclass
+class AnalysisResources:
+    """What every browser's Analysis tab shares, prepared while the lab starts.
+
+    Attributes:
+        plants: A(s) by axis index (0: x/y, 2: z) as ``(num, den)`` or a transfer function
+            (None until identified).
+        load_map: the airframe's load-limit map (None until computed).
+    """
+
+    plants: dict[int, object] | None = None
+    load_map: LoadLimitMap | None = None
 
 
 def _fmt(x: float) -> str:
@@ -100,7 +117,9 @@ def analysis_markdown(a: VelocityL1Analysis, controller: str) -> str:
         "",
         f"**{a.verdict}**",
         "",
-        f"- ||G||_L1 = {_fmt(a.G_l1)} (G = H (1 - C) F, eq. 6.31)",
+        f"- ||G||_L1 = {_fmt(a.G_l1)} (G = H (1 - C) F, eq. 6.31)"
+        if math.isfinite(a.G_l1)
+        else "- ||G||_L1: **not finite** - G = H (1 - C) F (eq. 6.31) is unstable",
     ]
     if a.condition_holds:
         lines += [
@@ -172,8 +191,8 @@ class AnalysisPanel:
     Args:
         gui: the browser's GUI API (inside the tab).
         airframe: the flown airframe.
-        plants: A(s) by axis index (0: x/y, 2: z) as ``(num, den)`` or a transfer function.
-        load_map: the airframe's load-limit map.
+        shared: the plants A(s) and the load-limit map (they may still be on their way: the
+            tab then says so and fills in when they come).
         jobs: where slow work (observability) runs.
         state: returns (x (12), truth) of the flight now, for the observability point.
     """
@@ -182,20 +201,20 @@ class AnalysisPanel:
         self,
         gui: viser.GuiApi,
         airframe: Airframe,
-        plants: dict[int, object],
-        load_map: LoadLimitMap,
+        shared: AnalysisResources,
         jobs: Jobs,
         state: Callable[[], tuple[np.ndarray, MassProperties]],
         ticker: Ticker,
         notify: Callable[[str, str, str], None],
     ) -> None:
         self.airframe = airframe
-        self.plants = plants
-        self.load_map = load_map
+        self.shared = shared
         self.jobs = jobs
         self.state = state
         self.notify = notify
         self._last: tuple[object, ...] | None = None
+        #: the analysis waits for the plants to be identified
+        self.waiting = False
         #: how many times the numbers and the Bode plot were redrawn
         self.redraws = 0
         self.bounds = {"L": 0.1, "L0": 0.0}
@@ -246,9 +265,15 @@ class AnalysisPanel:
 
     def _bound(self, key: str, value: float) -> bool:
         """Try a new Lipschitz (L) or offset (L0) bound; the core checks it."""
+        from lab.analysis.l1_closed_loop import VelocityL1Params
+
         bounds = {**self.bounds, key: value}
+        if self.shared.plants is None:
+            why = "the analysis is still being prepared"
+            self.notify(*refusal(f"{key} = {value:g}", why), "red")
+            return False
         try:
-            VelocityL1Params(A=self.plants[0], **bounds)
+            VelocityL1Params(A=self.shared.plants[0], **bounds)
         except ParameterError as exc:
             self.notify(*refusal(f"{key} = {value:g}", exc.reason), "red")
             return False
@@ -258,6 +283,13 @@ class AnalysisPanel:
 
     def recompute(self) -> None:
         """Analysis, numbers and Bode plot for the current tuning and axis."""
+        from lab.analysis.l1_closed_loop import VelocityL1Params, analyze_velocity_l1
+
+        plants = self.shared.plants
+        self.waiting = plants is None
+        if plants is None:
+            self.numbers.content = "_preparing the analysis (identifying the plant A(s))..._"
+            return
         a = ANALYSIS_AXES[self.axis.value]
         ax = self._config.axes[a]  # type: ignore[index]
         key = (ax, self._config.K[a], a, self.bounds["L"], self.bounds["L0"], self._controller)
@@ -266,7 +298,7 @@ class AnalysisPanel:
         self._last = key
         try:
             params = VelocityL1Params(
-                A=self.plants[a],
+                A=plants[a],
                 m=ax.m,
                 omega_c=ax.omega_c,
                 K=self._config.K[a],
@@ -283,13 +315,19 @@ class AnalysisPanel:
         self.redraws += 1
 
     # ------------------------------------------------------------------ load map
-    def set_truth(self, truth: MassProperties) -> None:
-        """Mark the true vehicle now on the load-limit map."""
-        self.load.figure = load_map_figure(self.load_map, truth, self.airframe)
+    def set_truth(self, truth: MassProperties) -> bool:
+        """Mark the true vehicle now on the load-limit map; False while the map is still
+        being computed."""
+        if self.shared.load_map is None:
+            return False
+        self.load.figure = load_map_figure(self.shared.load_map, truth, self.airframe)
         self.load_text.content = hover_feasibility(truth, self.airframe.rotor).message
+        return True
 
     # ------------------------------------------------------------------ observability
     def _observability(self) -> None:
+        from lab.analysis.observability import observability_report
+
         outputs = [s for s, h in self.sensors.items() if h.value]
         if not outputs:
             self.obs_text.content = "Measure at least one group of states."

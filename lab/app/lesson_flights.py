@@ -15,8 +15,6 @@ import dataclasses
 from collections.abc import Mapping
 
 from lab.control.onboard import RESPONSE_FIELDS, OnboardParams
-from lab.lessons.experiments.common import ordering_note, window
-from lab.lessons.experiments.compare import scenarios
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import label
@@ -33,6 +31,8 @@ def is_compare(lesson: Lesson) -> bool:
 
 def compare_scenarios(lesson: Lesson, quick: bool) -> dict[str, Scenario]:
     """The lesson's flights by controller (as the headless lesson flies them)."""
+    from lab.lessons.experiments.compare import scenarios  # matplotlib: on first use
+
     return scenarios(lesson, quick)  # type: ignore[return-value]
 
 
@@ -90,6 +90,8 @@ def main_variant(variants: list[str]) -> str:
 def compare_table(lesson: Lesson, flights: Mapping[str, Flight], quick: bool) -> Table:
     """Mean position error (eq. 7.7) of each flight over the lesson's window, and the thesis's."""
     first = next(iter(flights.values()))
+    from lab.lessons.experiments.common import window
+
     t0, t1 = window(lesson, first.scenario)
     thesis = lesson.settings.get("thesis", {}).get("mean_error_m", {})
     rows = []
@@ -116,6 +118,8 @@ def compare_notes(lesson: Lesson, flights: Mapping[str, Flight], quick: bool) ->
     """The notes of the headless lesson: the ranking (and the lesson's explanation if it
     differs from the thesis's), then the lesson's other notes."""
     first = next(iter(flights.values()))
+    from lab.lessons.experiments.common import ordering_note, window
+
     t0, t1 = window(lesson, first.scenario)
     thesis = lesson.settings.get("thesis", {}).get("mean_error_m", {})
     notes = []

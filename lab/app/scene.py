@@ -30,10 +30,13 @@ from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 import viser
+
+if TYPE_CHECKING:  # trimesh takes a second to import: the meshes are built on first use
+    import trimesh
 
 #: the default geometry file (repository root / assets)
 ASSET = Path(__file__).resolve().parents[2] / "assets" / "quadrotor.toml"
@@ -138,6 +141,8 @@ def _colored(mesh: trimesh.Trimesh, color: Sequence[int]) -> trimesh.Trimesh:
 
 def body_mesh(geom: QuadGeometry) -> trimesh.Trimesh:
     """Hull box, nose pod, arms, motors and rotor guards as one vertex-coloured mesh (F_B)."""
+    import trimesh
+
     g = geom
     parts = [_colored(trimesh.creation.box(extents=g.body_size), g.body_color)]
     nose = trimesh.creation.box(extents=g.body_nose_size)
@@ -163,6 +168,8 @@ def body_mesh(geom: QuadGeometry) -> trimesh.Trimesh:
 
 def blade_mesh(geom: QuadGeometry, color: Sequence[int]) -> trimesh.Trimesh:
     """A two-blade propeller with its hub, centred at the rotor frame origin (blades along x)."""
+    import trimesh
+
     g = geom
     blades = trimesh.creation.box(
         extents=(2.0 * g.rotors_radius, g.rotors_blade_chord, g.rotors_blade_thickness)
@@ -194,8 +201,17 @@ def _glb(kind: str, geom: QuadGeometry, color: Color | None = None) -> bytes:
     return mesh.export(file_type="glb")
 
 
+def warm_meshes(geom: QuadGeometry) -> None:
+    """Build the drawn vehicle's meshes now (trimesh), so the first browser gets them at once."""
+    _glb("body", geom)
+    _glb("blades", geom, tuple(geom.rotors_front_color))
+    _glb("blades", geom, tuple(geom.rotors_color))
+
+
 def ghost_mesh(geom: QuadGeometry, color: Sequence[int]) -> trimesh.Trimesh:
     """A one-colour vehicle (hull, arms, rotor discs) for a compared controller's ghost."""
+    import trimesh
+
     g = geom
     parts = [trimesh.creation.box(extents=g.body_size)]
     for d in ROTOR_DIRECTIONS:

@@ -37,14 +37,15 @@ from collections.abc import Iterator
 import viser
 
 from lab.analysis.load_limits import default_offsets, max_mass_map
-from lab.analysis.plant_id import default_plant_model
+from lab.app.analysis_panel import AnalysisResources
 from lab.app.gate import DEFAULT_MAX_BROWSERS, Gate, guarding
 from lab.app.jobs import Jobs
 from lab.app.presenter import Classroom
-from lab.app.scene import add_ground, load_geometry, vehicle_node_names
+from lab.app.scene import add_ground, load_geometry, vehicle_node_names, warm_meshes
 from lab.app.session import FlightSession, live_scenario
 from lab.app.view import CAMERA_OFFSET, ClientView
 from lab.app.viser_speedup import install as install_viser_speedup
+from lab.app.viser_speedup import warm_icons
 from lab.lessons.lesson_file import load_lesson
 from lab.sim.flight import Flight
 from lab.sim.scenario import Scenario
@@ -118,11 +119,9 @@ class LabApp:
         self.scenario = scenario if scenario is not None else live_scenario()
         self.geometry = load_geometry()
         self.lock = threading.RLock()
-        Flight(self.scenario, keep_logs=False).advance(0.01)  # load the compiled loop now
-        self.plants: dict[int, object] = {0: default_plant_model(0), 2: default_plant_model(2)}
-        rotor = self.scenario.airframe.rotor
-        offsets = default_offsets(rotor, LOAD_MAP_POINTS)
-        self.load_map = max_mass_map(rotor, offsets, offsets)
+        #: the Analysis tab's plants A(s) and load map, prepared in the background (_prepare)
+        self.shared_analysis = AnalysisResources()
+        self._prepared = threading.Event()
         self.jobs = Jobs()
         self.sessions: dict[int, FlightSession] = {}
         self.views: dict[int, ClientView] = {}
@@ -153,6 +152,31 @@ class LabApp:
             raise
         self._thread = threading.Thread(target=self._run, name="l1lab-display", daemon=True)
         self._thread.start()
+        threading.Thread(target=self._prepare, name="l1lab-prepare", daemon=True).start()
+
+    def _prepare(self) -> None:
+        """What the lab needs soon but not to start serving: the vehicle's meshes (trimesh),
+        viser's icons, the compiled loop loaded from its cache, the load-limit map, the
+        plants A(s) identified (python-control). A browser that connects meanwhile gets its
+        page at once; its Analysis tab fills in when this is done."""
+        try:
+            warm_meshes(self.geometry)  # what a connecting browser needs first
+            warm_icons()
+            Flight(self.scenario, keep_logs=False).advance(0.01)
+            rotor = self.scenario.airframe.rotor
+            offsets = default_offsets(rotor, LOAD_MAP_POINTS)
+            self.shared_analysis.load_map = max_mass_map(rotor, offsets, offsets)
+            from lab.analysis.plant_id import default_plant_model  # python-control: 1 s
+
+            self.shared_analysis.plants = {0: default_plant_model(0), 2: default_plant_model(2)}
+        except Exception:  # the lab still serves; the Analysis tab says what is missing
+            traceback.print_exc()
+        finally:
+            self._prepared.set()
+
+    def wait_prepared(self, timeout: float | None = None) -> bool:
+        """Block until the background preparation has finished (tests, benchmarks)."""
+        return self._prepared.wait(timeout)
 
     # ------------------------------------------------------------------ public
     @property
@@ -227,7 +251,7 @@ class LabApp:
                 mode = self.classroom.mode(cid)
                 shown = self.shared if mode.shared and self.shared is not None else own
             view = ClientView(
-                self, client, shown, self.geometry, self.plants, self.load_map, self.jobs,
+                self, client, shown, self.geometry, self.shared_analysis, self.jobs,
                 lesson=self.lesson,
             )  # fmt: skip
         except Exception:
@@ -445,7 +469,7 @@ def serve(
     # all and stall every browser for 0.2-0.4 s each time (measured with 30 browsers).
     gc.collect()
     gc.freeze()
-    print(f"l1lab is serving at http://{host}:{app.port}")
+    print(f"l1lab is serving at http://{host}:{app.port}", flush=True)
     if threading.current_thread() is threading.main_thread():
         # a service manager's SIGTERM stops the lab as cleanly as Ctrl-C
         signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import viser
 
-from lab.analysis.load_limits import LoadLimitMap, hover_feasibility
-from lab.app.analysis_panel import AnalysisPanel
+from lab.analysis.load_limits import hover_feasibility
+from lab.app.analysis_panel import AnalysisPanel, AnalysisResources
 from lab.app.controls import FlyTab, VehicleTab
 from lab.app.framing import camera_axes, fit_distance
 from lab.app.guide import LEGEND, START_HERE
@@ -74,8 +74,7 @@ class ClientView:
         client: the browser.
         session: the session to show first.
         geometry: the drawn vehicle.
-        plants: A(s) by axis for the analysis tab.
-        load_map: the load-limit map of the airframe.
+        shared: the analysis tab's plants A(s) and load-limit map (prepared at start-up).
         jobs: worker threads for slow work.
         lesson: the lesson to preselect.
     """
@@ -86,8 +85,7 @@ class ClientView:
         client: viser.ClientHandle,
         session: FlightSession,
         geometry: QuadGeometry,
-        plants: dict[int, object],
-        load_map: LoadLimitMap,
+        shared: AnalysisResources,
         jobs: Jobs,
         lesson: str | None = None,
     ) -> None:
@@ -140,8 +138,8 @@ class ClientView:
                 self.plots = LivePlots(gui, rot.F_min, rot.F_max, session.controller)
             with self.panel.add_tab("Analysis", viser.Icon.WAVE_SINE):
                 self.analysis = AnalysisPanel(
-                    gui, airframe, plants, load_map, jobs, self._observability_point,
-                    self.ticker, self.notify,
+                    gui, airframe, shared, jobs, self._observability_point, self.ticker,
+                    self.notify,
                 )  # fmt: skip
         gui.main_panel.dock_right()
         gui.main_panel.set_width(CONTROL_WIDTH)
@@ -359,11 +357,12 @@ class ClientView:
         if s.notice_epoch != self._notice_epoch:
             self._notice_epoch = s.notice_epoch
             self.notify(*s.notice, color="orange")
+        if self.analysis.waiting:  # the plants have come since: analyse now
+            self.analysis.recompute()
         now = time.monotonic()
         if self._load_dirty and now - self._load_at > LOAD_MAP_PERIOD:
-            self._load_dirty = False
             self._load_at = now
-            self.analysis.set_truth(snap.truth)
+            self._load_dirty = not self.analysis.set_truth(snap.truth)
             self.vehicle.show_ranges(s.hover_ranges())
 
     def _structure(self, snap: Snapshot) -> None:
