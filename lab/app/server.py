@@ -254,6 +254,7 @@ class LabApp:
                 self, client, shown, self.geometry, self.shared_analysis, self.jobs,
                 lesson=self.lesson,
             )  # fmt: skip
+            view.show_mode(self.classroom.mode(cid))  # a follower is one from the start
         except Exception:
             traceback.print_exc()
             with self.lock:

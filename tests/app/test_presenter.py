@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from lab.app.presenter import Classroom
 
 
@@ -37,3 +39,35 @@ def test_serve_presenter_fixes_the_first_browser_on_the_labs_machine() -> None:
     assert room.request(2, "stop") is not None and room.request(1, "present") is not None
     room.leave(2)
     assert room.presenter == 3 and room.mode(3).in_control
+
+
+@pytest.mark.load
+@pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
+def test_serve_presenter_gives_the_first_local_browser_the_shared_flight() -> None:
+    """``l1lab serve --presenter``: every browser shows one shared flight; the first browser
+    on the lab's machine (here: both come from 127.0.0.1) controls it, the next one watches."""
+    import asyncio
+
+    from lab.app.server import LabApp
+    from tests.app.virtual_browser import VirtualBrowser, wait_for
+
+    async def two_browsers(app: LabApp) -> tuple[list[int], list[bool], bool, int | None]:
+        browsers = [VirtualBrowser(f"ws://127.0.0.1:{app.port}") for _ in range(2)]
+        for k, vb in enumerate(browsers):
+            await vb.connect()
+            await wait_for(lambda k=k: len(app.views) > k, 60, "its view")  # in this order
+        await wait_for(lambda: len(app.views) == 2, 60, "two views")
+        ids = sorted(app.views)
+        control = [app.views[i].in_control for i in ids]
+        shared = all(app.views[i].session is app.shared for i in ids)
+        presenter = app.classroom.presenter
+        for vb in browsers:
+            await vb.close()
+        return ids, control, shared, presenter
+
+    app = LabApp(port=0, verbose=False, presenter=True)
+    try:
+        ids, control, shared, presenter = asyncio.run(two_browsers(app))
+    finally:
+        app.stop()
+    assert presenter == ids[0] and control == [True, False] and shared
