@@ -283,13 +283,12 @@ class AnalysisPanel:
 
     def recompute(self) -> None:
         """Analysis, numbers and Bode plot for the current tuning and axis."""
-        from lab.analysis.l1_closed_loop import VelocityL1Params, analyze_velocity_l1
-
         plants = self.shared.plants
         self.waiting = plants is None
         if plants is None:
             self.numbers.content = "_preparing the analysis (identifying the plant A(s))..._"
             return
+        from lab.analysis.l1_closed_loop import VelocityL1Params, analyze_velocity_l1
         a = ANALYSIS_AXES[self.axis.value]
         ax = self._config.axes[a]  # type: ignore[index]
         key = (ax, self._config.K[a], a, self.bounds["L"], self.bounds["L0"], self._controller)

@@ -56,6 +56,11 @@ DISPLAY_HZ = 20.0
 PLOT_EVERY = 2
 #: points per axis of the load-limit map
 LOAD_MAP_POINTS = 61
+#: what the lab prepares in the background waits this long for the first browser's page
+#: to be built (both would otherwise share the interpreter) [s]
+FIRST_VIEW_WAIT = 10.0
+#: ...and then this long for that page to reach the browser [s]
+PAGE_SETTLE = 3.0
 #: the drawn rotors turn while at most this many browsers are connected; past it they
 #: stand still (four orientations per browser and frame were a fifth of the display
 #: thread's work with 30 browsers)
@@ -122,6 +127,7 @@ class LabApp:
         #: the Analysis tab's plants A(s) and load map, prepared in the background (_prepare)
         self.shared_analysis = AnalysisResources()
         self._prepared = threading.Event()
+        self._first_view = threading.Event()
         self.jobs = Jobs()
         self.sessions: dict[int, FlightSession] = {}
         self.views: dict[int, ClientView] = {}
@@ -162,6 +168,10 @@ class LabApp:
         try:
             warm_meshes(self.geometry)  # what a connecting browser needs first
             warm_icons()
+            # the rest can wait until the first browser has its page (both would share the
+            # interpreter, and the page's messages would wait for python-control's import)
+            if self._first_view.wait(FIRST_VIEW_WAIT):
+                self._stop_event.wait(PAGE_SETTLE)
             Flight(self.scenario, keep_logs=False).advance(0.01)
             rotor = self.scenario.airframe.rotor
             offsets = default_offsets(rotor, LOAD_MAP_POINTS)
@@ -268,6 +278,7 @@ class LabApp:
                 view.close()
                 return
             self.views[cid] = view
+        self._first_view.set()
         self._rebind()
         if self.lesson is not None:
             view.notify(
