@@ -14,7 +14,7 @@ HOST   ?= 127.0.0.1
 PORT   ?= 8080
 FLOORS := .venv-floors
 
-.PHONY: serve test test-core test-floors lint format bench chromium lock clean
+.PHONY: serve test test-core test-floors lint format bench chromium lock clean docs
 
 $(STAMP): pyproject.toml $(LOCK)
 	@$(PYTHON) scripts/check-lock $(LOCK)
@@ -51,6 +51,9 @@ test-floors: chromium
 
 lock:
 	bash scripts/lock
+
+docs: $(STAMP)
+	$(BIN)/python -m lab.schema.docs
 
 lint: $(STAMP)
 	$(BIN)/ruff check lab tests benchmarks

@@ -9,90 +9,76 @@ l1lab bench [--repeats N]
 from __future__ import annotations
 
 import argparse
-import json
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
 from threadpoolctl import threadpool_limits
 
 from lab.model.errors import ParameterError
+from lab.output import Outputs, check_folder, json_text, replace_folder
+from lab.text import terminal
 
 # wide enough for the tables when the output is a log file (CI), not a terminal
 console = Console(width=None if sys.stdout.isatty() else 120)
 err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 120)
 
 
-def _writable_folder(option: str, path: Path) -> Path:
-    """``path`` as an output folder (created if missing), or a ParameterError saying why not."""
-    if path.exists() and not path.is_dir():
-        raise ParameterError(option, str(path), "is a file, not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(
-            option, str(path), f"cannot create the folder ({exc.strerror})"
-        ) from None
-    if not os.access(path, os.W_OK):
-        raise ParameterError(option, str(path), "the folder is not writable")
-    return path
+def _checked(args: argparse.Namespace) -> Any:
+    """The command's options, checked by their schema (:mod:`lab.schema.cli`)."""
+    from lab.schema.cli import options
 
-
-def _writable_file(option: str, path: str | None) -> None:
-    """Refuse an output file that cannot be written, before anything is flown."""
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        raise ParameterError(option, path, "is a folder; give a file name")
-    _writable_folder(option, p.parent if str(p.parent) else Path("."))
+    given = {k: v for k, v in vars(args).items() if k not in ("func", "command")}
+    return options(args.command, given)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from lab.lessons.lesson_file import available_lessons, find_lesson
 
-    if find_lesson(args.target) is not None:
-        for option, given in (("--csv", args.csv), ("--series", args.series)):
+    opts = _checked(args)
+    if find_lesson(opts.target) is not None:
+        for option, given in (("--csv", opts.csv), ("--series", opts.series)):
             if given:
                 raise ParameterError(
                     option,
-                    args.target,
+                    opts.target,
                     "applies to a scenario flight; a lesson writes its CSV files and "
                     "result.json to --out DIR",
                 )
-        return _run_lesson(args)
+        return _run_lesson(opts)
     from lab.sim.flight import simulate
     from lab.sim.scenario_file import available_scenarios, load_scenario
 
-    target = Path(args.target)
-    if not target.suffix and not target.exists() and args.target not in available_scenarios():
+    target = Path(opts.target)
+    if not target.suffix and not target.exists() and opts.target not in available_scenarios():
         raise ParameterError(
             "run",
-            args.target,
+            opts.target,
             f"no such lesson or scenario; lessons: {available_lessons()}, "
             f"scenarios: {available_scenarios()} (or give a .md / .toml file)",
         )
     for option, given in (
-        ("--out", args.out),
-        ("--quick", args.quick),
-        ("--scheduler", args.scheduler),
+        ("--out", opts.out),
+        ("--quick", opts.quick),
+        ("--scheduler", opts.scheduler),
     ):
         if given:
             raise ParameterError(
-                option, args.target, "applies to lessons; a scenario writes --json PATH, --csv PATH"
+                option, opts.target, "applies to lessons; a scenario writes --json PATH, --csv PATH"
             )
-    _writable_file("--json", args.json)
-    _writable_file("--csv", args.csv)
-    scenario = load_scenario(args.target)
+    scenario = load_scenario(opts.target)
     result = simulate(scenario, check_hover=scenario.controller != "motors")
     summary = result.summary()
-    table = Table(title=f"{scenario.name}: {scenario.description}".rstrip(": "), show_header=False)
-    table.add_row("controller", scenario.controller)
-    table.add_row("stopped", result.stop_reason)
+    title = f"{scenario.name}: {scenario.description}".rstrip(": ")
+    table = Table(title=terminal(title), show_header=False)
+    table.add_row("controller", terminal(scenario.controller))
+    table.add_row("stopped", terminal(result.stop_reason))
     table.add_row("t_final", f"{result.t_final:.3f} s")
     for k, v in summary["metrics"].items():  # type: ignore[union-attr]
         table.add_row(k, f"{v[0]:g}-{v[1]:g} s" if k == "window_s" else f"{v:.4f}")
@@ -100,82 +86,93 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for k, v in fs.items():
         table.add_row(f"final {k}", "[" + ", ".join(f"{a:+.4f}" for a in v) + "]")
     console.print(table)
-    if args.json:
-        result.to_json(args.json, include_series=args.series)
-        console.print(f"wrote {args.json}")
-    if args.csv:
-        result.to_csv(args.csv)
-        console.print(f"wrote {args.csv}")
+    # both files appear together when both are written, or neither does
+    with Outputs() as out:
+        if opts.json_path:
+            with out.open("--json", opts.json_path) as fh:
+                fh.write(result.json_text(include_series=opts.series))
+        if opts.csv:
+            with out.open("--csv", opts.csv, newline="") as fh:
+                result.write_csv(fh)
+    for path in (opts.json_path, opts.csv):
+        if path:
+            console.print(f"wrote {terminal(path)}")
     return 0
 
 
-def _run_lesson(args: argparse.Namespace) -> int:
+def _run_lesson(opts: Any) -> int:
     from lab.lessons.runner import print_result, run_lesson
 
-    if args.scheduler:
-        os.environ["L1LAB_SCHEDULER"] = args.scheduler
+    if opts.scheduler:
+        os.environ["L1LAB_SCHEDULER"] = opts.scheduler
     from lab.lessons.lesson_file import load_lesson
 
-    lesson = load_lesson(args.target)
-    out = _writable_folder("--out", Path(args.out or Path("out") / lesson.name))
-    _writable_file("--json", args.json)
-    result = run_lesson(lesson, quick=args.quick)
-    console.print(f"[bold]{result.title}[/]" + (" (quick run)" if result.quick else ""))
+    lesson = load_lesson(opts.target)
+    # the lesson's name is checked (letters, digits, '-'): it cannot point out of out/
+    out = check_folder("--out", Path(opts.out) if opts.out else Path("out") / lesson.name)
+    result = run_lesson(lesson, quick=opts.quick)
+    console.print(f"[bold]{terminal(result.title)}[/]" + (" (quick run)" if result.quick else ""))
     print_result(result, console)
-    written = result.write(out)
+    # the folder's results appear as a whole, or the previous ones stay (Ctrl-C, SIGTERM)
+    with replace_folder("--out", out) as staging:
+        written = result.write(staging)
     kinds = [
         f"{sum(p.suffix == ext for p in written)} {what}"
         for ext, what in ((".png", "figures"), (".csv", "CSV time series"))
         if any(p.suffix == ext for p in written)
     ]
     sheet = ["sheet.md"] if any(p.name == "sheet.md" for p in written) else []
-    console.print(f"wrote {', '.join([*kinds, 'result.json', *sheet])} to {out}/")
-    if args.json and Path(args.json).resolve() != (out / "result.json").resolve():
-        import shutil
-
-        shutil.copy(out / "result.json", args.json)
+    console.print(f"wrote {', '.join([*kinds, 'result.json', *sheet])} to {terminal(out)}/")
+    if opts.json_path and Path(opts.json_path).resolve() != (out / "result.json").resolve():
+        with Outputs() as files, files.open("--json", opts.json_path) as fh:
+            fh.write((out / "result.json").read_text())
     return 0
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from lab.sim.scenario_file import available_scenarios, load_scenario
 
+    _checked(args)
     table = Table(title="built-in scenarios (l1lab run NAME)")
     table.add_column("name")
     table.add_column("controller")
     table.add_column("description")
     for name in available_scenarios():
         sc = load_scenario(name)
-        table.add_row(name, sc.controller, sc.description)
+        table.add_row(terminal(name), terminal(sc.controller), terminal(sc.description))
     console.print(table)
-    from lab.lessons.lesson_file import available_lessons, broken_lessons, load_lesson
+    from lab.lessons.lesson_file import Lesson, course
 
     lessons = Table(title="lessons (l1lab run NAME [--out DIR] [--quick])")
     lessons.add_column("name")
     lessons.add_column("title")
-    for name in available_lessons():
-        lessons.add_row(name, load_lesson(name).title)
+    broken = []
+    for path, lesson in course():
+        if isinstance(lesson, Lesson):
+            lessons.add_row(terminal(lesson.name), terminal(lesson.title))
+        else:
+            broken.append((path.name, lesson))
     console.print(lessons)
-    for file, why in broken_lessons().items():
-        err_console.print(f"lesson file {escape(file)} is left out: {escape(why)}", highlight=False)
+    for file, why in broken:
+        err_console.print(
+            f"lesson file {terminal(file)} is left out: {terminal(why)}", highlight=False
+        )
     return 0
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    if not 0 <= args.port < 65536:
-        raise ParameterError(
-            "--port", args.port, "must be a TCP port from 1 to 65535 (or 0: any free port)"
-        )
+    opts = _checked(args)
     from lab.app.server import serve
 
-    serve(host=args.host, port=args.port, lesson=args.lesson, presenter=args.presenter)
+    serve(host=opts.host, port=opts.port, lesson=opts.lesson, presenter=opts.presenter)
     return 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from lab.sim.bench import run_benchmark
 
-    rep = run_benchmark(quick=args.quick, repeats=args.repeats)
+    opts = _checked(args)
+    rep = run_benchmark(quick=opts.quick, repeats=opts.repeats)
     targets = {
         "realtime_factor": (">= 1000x", rep.realtime_factor >= 1000),
         "ratio_vs_rotorpy": (
@@ -227,19 +224,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     console.print(f"medians over {rep.repeats} repeats (flights), after one warm-up flight")
     for n in rep.notes:
         console.print(f"- {n}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rep.as_dict(), fh, indent=2)
-        console.print(f"wrote {args.json}")
+    if opts.json_path:
+        with Outputs() as out, out.open("--json", opts.json_path) as fh:
+            fh.write(json_text(rep.as_dict(), indent=2))
+        console.print(f"wrote {terminal(opts.json_path)}")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="l1lab",
         description="Quadrotor control with unknown mass properties: a teaching lab.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run a lesson or fly a scenario (a name or a file)")
     run.add_argument(
         "target", help="lesson or scenario name (see 'l1lab list'), or a .md / .toml file"
@@ -257,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     lst.set_defaults(func=_cmd_list)
     srv = sub.add_parser("serve", help="launch the browser lab")
     srv.add_argument("--host", default="127.0.0.1", help="address to bind (0.0.0.0 for a class)")
-    srv.add_argument("--port", type=int, default=8080)
+    srv.add_argument("--port", default=8080, help="TCP port (0: any free port)")
     srv.add_argument(
         "--lesson", metavar="NAME", help="preselect a lesson in every browser (see 'l1lab list')"
     )
@@ -266,11 +263,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     srv.set_defaults(func=_cmd_serve)
     bench = sub.add_parser("bench", help="measure simulated seconds per wall second")
-    bench.add_argument("--repeats", type=int, default=None, help="flights per figure")
+    bench.add_argument("--repeats", default=None, help="flights per figure")
     bench.add_argument("--quick", action="store_true", help="a short run (CI)")
     bench.add_argument("--json", metavar="PATH")
     bench.set_defaults(func=_cmd_bench)
     return parser
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its mistakes in one line and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        err_console.print(
+            f"[bold red]error:[/] {terminal(self.prog)}: {terminal(message)}",
+            highlight=False,
+            soft_wrap=True,
+        )
+        sys.exit(2)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -279,13 +292,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     # one BLAS thread does them as fast, and idle BLAS threads spinning on the cores would
     # slow the flights and the browser sessions running beside them.
     threadpool_limits(1)
+    if threading.current_thread() is threading.main_thread():
+        # SIGTERM stops a run as Ctrl-C does: outputs not yet complete are removed, the
+        # previous ones stay, pool workers end
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
         return int(args.func(args))
     except ParameterError as exc:
         err_console.print(
-            f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True
+            f"[bold red]error:[/] {terminal(exc)}", markup=True, highlight=False, soft_wrap=True
         )
         return 2
+    except KeyboardInterrupt:
+        err_console.print("interrupted: no output was written or changed", highlight=False)
+        return 130
+    except Exception as exc:  # a bug: one line, the traceback with L1LAB_DEBUG=1
+        if os.environ.get("L1LAB_DEBUG"):
+            raise
+        err_console.print(
+            f"[bold red]internal error:[/] {terminal(type(exc).__name__)}: {terminal(exc)} "
+            "(L1LAB_DEBUG=1 shows where)",
+            highlight=False,
+            soft_wrap=True,
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ import pytest
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
-from lab.lessons.experiments.ilc import protocol as ilc_protocol
 from lab.lessons.lesson_file import load_lesson, parse_lesson
 from lab.lessons.template import fill as fill_template
 from lab.model.airframe import Rotor, load_airframe
@@ -113,14 +112,14 @@ CASES = {
         lambda: require_hover(
             MassProperties.from_cg_inertia(0.43, (0.17, 0, 0), J0), load_airframe().rotor
         ),
-        "mass properties",
+        "r_off",
         "cannot hover",
     ),
     "payload-too-heavy": (
         lambda: require_hover(
             load_airframe().mass.with_payload(RigidPayload(1.0, (0, 0, 0))), load_airframe().rotor
         ),
-        "mass properties",
+        "mass",
         "cannot hover",
     ),
     "payload-mass-zero": (
@@ -211,7 +210,7 @@ CASES = {
     "airframe-unknown-key": (
         lambda: load_airframe(_airframe_file("k_f = 1.2e-7", "kf = 1.2e-7")),
         "rotor.kf",
-        "unknown key; allowed: ['arm_length'",
+        "unknown key; allowed here: arm_length",
     ),
     "drag-negative": (
         lambda: scenario_from_text("duration = 5\n[vehicle]\ndrag_B = [0.2, -0.1, 0]\n", "f.toml"),
@@ -257,24 +256,27 @@ CASES = {
         "no such file",
     ),
     "ilc-settle-negative": (
-        lambda: ilc_protocol({"trajectory": {"settle": -2.0}}),
+        lambda: parse_lesson(
+            '+++\nname = "i"\ntitle = "I"\nexperiment = "ilc"\n[trajectory]\nsettle = -2.0\n+++\n',
+            "i.md",
+        ),
         "trajectory.settle",
         "must be >= 0 s",
     ),
     "lesson-unknown-key": (
         broken_lesson("variants", "varients"),
         "varients",
-        "unknown key for a 'compare' lesson",
+        "unknown key; allowed here:",
     ),
     "lesson-window-reversed": (
         broken_lesson("[2.0, 22.0]", "[22.0, 2.0]"),
         "window",
-        "0 <= t0 < t1",
+        "must have t0 < t1",
     ),
     "lesson-variants-empty": (
         broken_lesson('["baseline", "l1_velocity"]', "[]"),
         "variants",
-        "at least one controller",
+        "must be a list of controllers",
     ),
     "lesson-variant-unknown": (
         broken_lesson('"l1_velocity"', '"l1_velocty"'),
@@ -284,7 +286,7 @@ CASES = {
     "lesson-thesis-not-a-number": (
         broken_lesson("baseline = 0.233", 'baseline = "x"'),
         "thesis.mean_error_m.baseline",
-        "are numbers",
+        "must be a number",
     ),
     "duration-too-long": (lambda: Scenario(duration=1e9), "duration", "<= 3600 s"),
     "lesson-placeholder-malformed": (
@@ -353,7 +355,7 @@ def test_the_sample_lesson_of_these_cases_is_valid():
         (["run", "tunning-contour"], "no such lesson or scenario; lessons: ["),
         (["run", "hover-disturbance", "--csv", "x.csv"], "--csv = 'hover-disturbance': applies"),
         (["run", "hover-step", "--quick"], "--quick = 'hover-step': applies to lessons"),
-        (["serve", "--port", "-1"], "--port = -1: must be a TCP port"),
+        (["serve", "--port", "-1"], "--port = '-1': must be >= 0 (a TCP port is 1 to 65535"),
     ],
 )
 def test_cli_refuses_options_that_do_not_apply(argv, words, capsys):
@@ -379,7 +381,7 @@ def test_cli_prints_brackets_in_messages_as_text(tmp_path, capsys):
     path = tmp_path / "mine.md"
     path.write_text(LESSON.replace("[2.0, 22.0]", '"2-22"'))
     assert main(["run", str(path)]) == 2
-    assert "must be [t0, t1], two times in seconds" in capsys.readouterr().err
+    assert "must be [t0, t1], two times in s" in capsys.readouterr().err
 
 
 def test_one_broken_lesson_file_leaves_the_others_available(tmp_path, monkeypatch):

@@ -27,6 +27,7 @@ from lab.model.pendulum import SuspendedPayload
 from lab.sim.flight import Flight
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
+from lab.text import markdown
 
 
 def is_compare(lesson: Lesson) -> bool:
@@ -140,14 +141,13 @@ def compare_table(
 
 
 def _cell(v: object) -> str:
-    text = f"{v:.4g}" if isinstance(v, float) else str(v)
-    return text.replace("|", "\\|")
+    return markdown(f"{v:.4g}" if isinstance(v, float) else v)
 
 
 def table_markdown(table: Table) -> str:
     """One results table as GitHub-flavoured Markdown."""
-    lines = [f"**{table.title}**", ""]
-    lines.append("| " + " | ".join(table.columns) + " |")
+    lines = [f"**{markdown(table.title)}**", ""]
+    lines.append("| " + " | ".join(markdown(c) for c in table.columns) + " |")
     lines.append("|" + "---|" * len(table.columns))
     for row in table.rows:
         lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
@@ -157,7 +157,7 @@ def table_markdown(table: Table) -> str:
 def tables_markdown(tables: list[Table], notes: list[str]) -> str:
     """Tables and notes as Markdown (the lab's values beside the thesis's)."""
     parts = [table_markdown(t) for t in tables]
-    parts += [f"- {n}" for n in notes]
+    parts += [f"- {markdown(n)}" for n in notes]
     return "\n\n".join(parts) if parts else "_(the lesson produced no table)_"
 
 

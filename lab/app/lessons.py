@@ -28,6 +28,7 @@ from lab.lessons.result import Replay
 from lab.lessons.style import color, label
 from lab.model.errors import ParameterError
 from lab.sim.batch import report_progress
+from lab.text import markdown
 
 NO_LESSON = "(no lesson found)"
 
@@ -158,7 +159,7 @@ class LessonTab:
         )
         if is_compare(lesson):
             how += f" (each ghost in its own lane, {LANE_SPACING:g} m apart along x)"
-        self.title.content = f"**{lesson.title}**\n\n_Run lesson_ {how}."
+        self.title.content = f"**{markdown(lesson.title)}**\n\n_Run lesson_ {how}."
         # the numbers the sheet cites come from a run: until then each reads BEFORE_RUN
         self.body.content = demote_headings(template.before_run(lesson.body))
 
@@ -191,7 +192,7 @@ class LessonTab:
         self.progress.visible = True
         self.progress.animated = True
         self.progress.value = 100.0
-        self.results.content = f"running **{lesson.title}** headless..."
+        self.results.content = f"running **{markdown(lesson.title)}** headless..."
         self.jobs.submit(self._headless, lesson, quick)
 
     def _progress(self, lesson: Lesson, what: str, done: int, total: int) -> None:
@@ -199,9 +200,8 @@ class LessonTab:
         self.last_progress = (what, done, total)
         self.progress.animated = False
         self.progress.value = round(100.0 * done / max(total, 1), 1)
-        self.results.content = (
-            f"running **{lesson.title}** headless: {what}, {done} of {total} done"
-        )
+        title, what = markdown(lesson.title), markdown(what)
+        self.results.content = f"running **{title}** headless: {what}, {done} of {total} done"
 
     def _headless(self, lesson: Lesson, quick: bool) -> None:
         from lab.lessons.runner import run_lesson
@@ -228,7 +228,7 @@ class LessonTab:
             )
         except Exception as exc:  # an experiment still being written, or a failing one
             why = str(exc) if isinstance(exc, ParameterError) else repr(exc)
-            self.results.content = f"**the lesson could not run**: {why}"
+            self.results.content = f"**the lesson could not run**: {markdown(why)}"
             self.actions.notify(f"Lesson {lesson.name} failed", why, "red")
         finally:
             self._busy = False

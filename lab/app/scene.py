@@ -24,11 +24,10 @@ from __future__ import annotations
 
 import functools
 import math
-import tomllib
 import warnings
 from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +35,7 @@ import trimesh
 import viser
 
 from lab.resources import assets_dir
+from lab.schema.assets import read_assets
 
 #: the default geometry file (``assets/`` of the repository or of the installed package)
 ASSET = assets_dir() / "quadrotor.toml"
@@ -89,23 +89,14 @@ class QuadGeometry:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> QuadGeometry:
-        """Read a geometry file; keys missing from it keep their defaults.
+        """Read a geometry file (:mod:`lab.schema.assets`); keys missing from it keep their
+        defaults.
 
         Raises:
-            ValueError: on a key this class does not know (a typo in the file).
+            InputFileError: on a mistake in the file (a typo, a wrong type, a value out of
+                range), naming the key, its line and why.
         """
-        data = tomllib.loads(Path(path).read_text())
-        known = {f.name for f in fields(cls)}
-        values: dict[str, object] = {}
-        for section, table in data.items():
-            if not isinstance(table, dict):
-                raise ValueError(f"{path}: [{section}] must be a table")
-            for key, value in table.items():
-                name = f"{section}_{key}"
-                if name not in known:
-                    raise ValueError(f"{path}: unknown key {section}.{key}")
-                values[name] = tuple(value) if isinstance(value, list) else value
-        return cls(**values)  # type: ignore[arg-type]
+        return cls(**read_assets(path))
 
     @property
     def rotor_z(self) -> float:

@@ -49,6 +49,10 @@ LAW_PROJECTION = 0
 LAW_PIECEWISE = 1
 _LAWS = {"projection": LAW_PROJECTION, "piecewise": LAW_PIECEWISE}
 
+#: smallest m T (predictor pole times sample time) the sampled predictor can follow: below
+#: it 1 - e^(-m T) loses its digits and the piecewise-constant gain 1 / (1 - e^(-m T)) blows up
+MIN_POLE_STEP = 1e-9
+
 # packed axis parameters (one row per axis)
 L1P_LAW = 0
 L1P_GAMMA = 1
@@ -173,6 +177,13 @@ def pack_l1_axis(p: L1AxisParams, T: float) -> np.ndarray:
         ParameterError: if ``Gamma`` is too large for the sample time (see
             :func:`max_stable_gamma`).
     """
+    if p.m * T < MIN_POLE_STEP:
+        raise ParameterError(
+            "l1.m",
+            p.m,
+            f"too small for the L1 loop rate {1 / T:.4g} Hz: over one sample the predictor "
+            f"moves by 1 - e^(-m T), which rounds to nothing; use m >= {MIN_POLE_STEP / T:.3g} 1/s",
+        )
     if p.law == "projection" and p.Gamma >= max_stable_gamma(p.m, T):
         raise ParameterError(
             "l1.Gamma",

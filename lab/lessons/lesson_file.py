@@ -17,44 +17,31 @@ The front matter is data (TOML), never code: a lesson file cannot run anything.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pydantic import TypeAdapter, ValidationError
+
 from lab.lessons import template
-from lab.model.errors import ParameterError
+from lab.model.errors import NO_VALUE, InputFileError, ParameterError
 from lab.resources import lessons_dir
+from lab.schema import lesson as schema
+from lab.schema.files import parse_toml, read_text
+from lab.schema.problems import Refused, problems_from, raise_problems
+
+_FRONT_MATTER: TypeAdapter[Any] = TypeAdapter(schema.FrontMatter)
+
+
+#: the experiments a lesson can name, with the keys of each (the schema's tables)
+EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
+    name: tuple(model.model_fields) for name, model in schema.EXPERIMENTS.items()
+}
 
 MAX_LESSON_BYTES = 500_000
 
-#: keys every lesson may have at the top of its front matter
-COMMON_KEYS = ("name", "title", "experiment", "thesis", "notes")
-
-#: the other top-level keys each experiment reads (its module docstring says what they mean)
-EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
-    "compare": ("variants", "window", "quick_duration", "scenario", "sensitivity"),
-    "model": ("offset", "quick_duration", "steady_window", "trim_cases", "tumble"),
-    "load-limits": ("airframe", "n_points", "quick_n_points", "payloads", "vehicle"),
-    "observability": ("airframe", "cases", "n_points", "quick_n_points", "seed", "symbolic"),
-    "l1-basics": (
-        "cutoffs", "duration", "gammas", "noise_std", "plant_pole", "quick_duration", "r_step_t",
-        "rate", "seed", "sigma", "sigma_t", "zoom",
-    ),
-    "ilc": (
-        "ilc", "initial_input_from_model", "iterations", "pendulum", "quick_iterations",
-        "quick_sets", "sets", "trajectory",
-    ),
-    "tuning-contour": ("beyond", "grid", "quick_duration", "scenario", "window"),
-    "tuning-guideline": (
-        "L", "condition_points", "condition_range", "cutoffs", "designs", "onset_cutoffs",
-        "onset_ripple", "quick_condition_points", "quick_duration", "quick_onset_cutoffs",
-        "ripple_window", "scenario", "window",
-    ),
-}  # fmt: skip
-
 #: the scenario tables a compare lesson's ``[[sensitivity]]`` item may override
-SENSITIVITY_TABLES = ("onboard", "sensor")
+SENSITIVITY_TABLES = schema.SENSITIVITY_TABLES
 
 #: ``[notes]`` keys an experiment shows only for some outcomes (its docstring says when);
 #: every other note is shown after the experiment's own (:func:`plain_notes`)
@@ -79,6 +66,10 @@ class Lesson:
         body: the lab sheet (Markdown).
         path: where it was read from.
         front_matter: the front matter's TOML text, for locating keys in messages.
+        config: the front matter as checked by its schema (:mod:`lab.schema.lesson`): the
+            experiment's settings, typed, with their defaults; the experiments read these.
+            ``settings`` keeps the front matter as written (the scenario tables are built
+            from it).
     """
 
     name: str
@@ -88,42 +79,39 @@ class Lesson:
     body: str = ""
     path: Path | None = None
     front_matter: str = ""
+    config: Any = None
 
 
-class LessonFileError(ParameterError):
-    """A lesson file that cannot be read."""
+class LessonFileError(InputFileError):
+    """A lesson file that cannot be read: names the file, the key, its line and why."""
 
 
 def parse_lesson(text: str, path: str | Path = "<lesson>") -> Lesson:
-    """Parse a lesson from its text."""
+    """Parse a lesson from its text; the front matter is checked by its schema."""
+    where = str(path)
     lines = text.splitlines()
     if not lines or lines[0].strip() != "+++":
-        raise LessonFileError(str(path), "front matter", "a lesson starts with a '+++' line")
+        why = "a lesson starts with a '+++' line"
+        raise LessonFileError(where, "front matter", NO_VALUE, why, 1)
     try:
         end = next(i for i in range(1, len(lines)) if lines[i].strip() == "+++")
     except StopIteration:
-        raise LessonFileError(str(path), "front matter", "no closing '+++' line") from None
-    try:
-        settings = tomllib.loads("\n".join(lines[1:end]))
-    except tomllib.TOMLDecodeError as exc:
-        raise LessonFileError(str(path), "front matter", f"not valid TOML ({exc})") from None
-    for key in ("name", "title", "experiment"):
-        if not isinstance(settings.get(key), str):
-            raise LessonFileError(
-                str(path), key, "missing (a string is required in the front matter)"
-            )
-    check_front_matter(settings, str(path))
+        raise LessonFileError(where, "front matter", NO_VALUE, "no closing '+++' line") from None
+    front = "\n".join(lines[1:end])
+    settings = parse_toml(front, where, LessonFileError, line_offset=1)
+    config = check_front_matter(settings, where, front, Path(path).parent)
     body = "\n".join(lines[end + 1 :]).strip() + "\n"
-    for where, text in [("sheet", body), *prose(settings)]:
-        template.check(text, f"{path} ({where})")
+    for part, prose_text in [("sheet", body), *prose(settings)]:
+        template.check(prose_text, f"{path} ({part})")
     return Lesson(
-        name=settings["name"],
-        title=settings["title"],
-        experiment=settings["experiment"],
+        name=config.name,
+        title=config.title,
+        experiment=config.experiment,
         settings=settings,
         body=body,
         path=Path(path) if not isinstance(path, Path) else path,
-        front_matter="\n".join(lines[1:end]),
+        front_matter=front,
+        config=config,
     )
 
 
@@ -143,84 +131,57 @@ def plain_notes(lesson: Lesson) -> list[str]:
     return [str(text).strip() for key, text in notes.items() if key not in skip]
 
 
-def _number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and value == value
+def check_front_matter(
+    settings: dict[str, Any], path: str = "<lesson>", text: str = "", base: Path | None = None
+) -> Any:
+    """The front matter checked by the schema of its experiment (:mod:`lab.schema.lesson`),
+    then built as the run will build it (its scenarios, its tuning at its rates, ...).
 
-
-def _numbers_only(where: str, value: object, path: str) -> None:
-    """The thesis's numbers: every leaf of a ``[thesis]`` table is a number."""
-    if isinstance(value, dict):
-        for k, v in value.items():
-            _numbers_only(f"{where}.{k}", v, path)
-    elif not _number(value):
-        raise LessonFileError(path, f"{where} = {value!r}", "the thesis's values are numbers")
-
-
-def check_front_matter(settings: dict[str, Any], path: str = "<lesson>") -> None:
-    """Refuse front matter the experiment would misread: an unknown key (a typo is silently
-    ignored otherwise), an impossible metric window, an empty list of controllers.
+    Args:
+        settings: the parsed front matter.
+        path: the lesson file, for messages.
+        text: the front matter's TOML text, to find a key's line.
+        base: the folder paths in the lesson are relative to.
 
     Raises:
-        LessonFileError: naming the file, the key and the reason.
+        LessonFileError: naming the file, the key, its line and the reason.
     """
-    from lab.sim.scenario import CONTROLLERS
-
-    exp = settings.get("experiment")
-    if exp not in EXPERIMENT_KEYS:
-        raise LessonFileError(
-            path,
-            f"experiment = {exp!r}",
-            f"unknown experiment; choose from {sorted(EXPERIMENT_KEYS)}",
-        )
-    allowed = COMMON_KEYS + EXPERIMENT_KEYS[exp]
-    for key in settings:
-        if key not in allowed:
-            raise LessonFileError(
-                path, key, f"unknown key for a {exp!r} lesson; allowed: {sorted(allowed)}"
-            )
-    if "window" in settings:
-        w = settings["window"]
-        if not (isinstance(w, list) and len(w) == 2 and all(_number(v) for v in w)):
-            raise LessonFileError(path, f"window = {w!r}", "must be [t0, t1], two times in seconds")
-        if not 0.0 <= w[0] < w[1]:
-            raise LessonFileError(path, f"window = {w!r}", "must have 0 <= t0 < t1 [s]")
-    for key in (
-        "duration", "quick_duration", "iterations", "quick_iterations", "sets", "quick_sets",
-        "n_points", "quick_n_points", "quick_condition_points",
-    ):  # fmt: skip
-        if key in settings and not (_number(settings[key]) and settings[key] > 0):
-            raise LessonFileError(path, f"{key} = {settings[key]!r}", "must be a number > 0")
-    if "variants" in settings:
-        v = settings["variants"]
-        if not isinstance(v, list) or not v:
-            raise LessonFileError(path, f"variants = {v!r}", "must list at least one controller")
-        for c in v:
-            if c not in CONTROLLERS:
-                raise LessonFileError(
-                    path, f"variants: {c!r}", f"unknown controller; choose from {list(CONTROLLERS)}"
-                )
-    if "thesis" in settings:
-        _numbers_only("thesis", settings["thesis"], path)
-    if "notes" in settings and not (
-        isinstance(settings["notes"], dict)
-        and all(isinstance(t, str) for t in settings["notes"].values())
-    ):
-        raise LessonFileError(path, "notes", 'must be a table of texts (key = "...")')
-    keys = ("name", "why", "note", *SENSITIVITY_TABLES)
-    for i, item in enumerate(settings.get("sensitivity", [])):
-        extra = set(item) - set(keys) if isinstance(item, dict) else {""}
-        if extra or not isinstance(item.get("name"), str):
-            raise LessonFileError(
-                path,
-                f"sensitivity[{i}]",
-                f"unknown key(s) {sorted(extra)}; a sensitivity has {', '.join(keys)}"
-                if extra
-                else "needs a name",
-            )
+    where = {"error": LessonFileError, "line_offset": 1}
+    try:
+        config = _FRONT_MATTER.validate_python(settings)
+    except ValidationError as exc:
+        raise_problems(problems_from(exc, schema.FrontMatter), path, text, **where)  # type: ignore[arg-type]
+    try:
+        schema.check(config, settings, base)
+    except Refused as exc:
+        raise_problems(exc.problems, path, text, **where)  # type: ignore[arg-type]
+    return config
 
 
 def _course_files() -> list[Path]:
     return [p for p in sorted(LESSON_DIR.glob("*.md")) if p.name[0].isdigit()]
+
+
+def course() -> list[tuple[Path, Lesson | str]]:
+    """Each lesson file of the lessons folder, in course order, with its lesson, or why it
+    cannot be read. A lesson's name must be its file's (``NN-NAME.md``): ``l1lab run NAME``
+    finds a lesson by its file."""
+    out: list[tuple[Path, Lesson | str]] = []
+    for p in _course_files():
+        try:
+            lesson = load_lesson(p)
+            stem = p.stem.split("-", 1)[1] if p.stem[:2].isdigit() and "-" in p.stem else p.stem
+            if lesson.name != stem:
+                raise LessonFileError(
+                    str(p), "name", lesson.name,
+                    f"differs from the file's name ({p.name}: a lesson is found by its file, "
+                    "NN-NAME.md)",
+                    None,
+                )  # fmt: skip
+            out.append((p, lesson))
+        except ParameterError as exc:
+            out.append((p, str(exc)))
+    return out
 
 
 def available_lessons() -> list[str]:
@@ -229,24 +190,12 @@ def available_lessons() -> list[str]:
     A file with a mistake is left out (one teacher's typo must not hide every lesson);
     :func:`broken_lessons` says which and why.
     """
-    names = []
-    for p in _course_files():
-        try:
-            names.append(load_lesson(p).name)
-        except ParameterError:
-            continue
-    return names
+    return [lesson.name for _, lesson in course() if isinstance(lesson, Lesson)]
 
 
 def broken_lessons() -> dict[str, str]:
     """Lesson files of the lessons folder that cannot be read, with the reason."""
-    out = {}
-    for p in _course_files():
-        try:
-            load_lesson(p)
-        except ParameterError as exc:
-            out[p.name] = str(exc)
-    return out
+    return {p.name: why for p, why in course() if isinstance(why, str)}
 
 
 def find_lesson(name_or_path: str | Path) -> Path | None:
@@ -268,7 +217,7 @@ def load_lesson_by_name(name: str) -> Lesson:
     :func:`available_lessons` can be read.
     """
     if not isinstance(name, str) or name not in available_lessons():
-        raise LessonFileError(
+        raise ParameterError(
             "lesson", str(name)[:80], f"no such lesson; lessons: {available_lessons()}"
         )
     path = find_lesson(name)
@@ -280,15 +229,7 @@ def load_lesson(name_or_path: str | Path) -> Lesson:
     """Read a lesson by name (``step``) or by path (a copy a teacher edited)."""
     path = find_lesson(name_or_path)
     if path is None:
-        raise LessonFileError(
+        raise ParameterError(
             "lesson", str(name_or_path), f"no such lesson; lessons: {available_lessons()}"
         )
-    try:
-        if path.stat().st_size > MAX_LESSON_BYTES:
-            raise LessonFileError(str(path), "file", f"larger than {MAX_LESSON_BYTES} bytes")
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise LessonFileError(str(path), "file", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LessonFileError(str(path), "file", f"cannot be read ({exc})") from None
-    return parse_lesson(text, path)
+    return parse_lesson(read_text(path, MAX_LESSON_BYTES, LessonFileError), path)

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import json
-import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lab.output import json_text
 from lab.sim.result import Result
 
 
@@ -177,20 +177,25 @@ class LessonResult:
 
     def write(self, out_dir: str | Path) -> list[Path]:
         """Write figures (PNG), time series (CSV), ``result.json`` and the filled sheet
-        (``sheet.md``: the lesson's sheet, then this run's notes) into ``out_dir``."""
+        (``sheet.md``: the lesson's sheet, then this run's notes) into ``out_dir``.
+
+        File names are made of the figures' and flights' names with anything but letters,
+        digits, ``.``, ``_`` and ``-`` replaced: no name can steer a file out of ``out_dir``.
+        """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         written = []
         for name, fig in self.figures.items():
-            p = out / f"{name}.png"
+            p = out / f"{file_stem(name)}.png"
             fig.savefig(p, dpi=110, bbox_inches="tight")
             written.append(p)
         for name, res in self.flights.items():
-            p = out / f"{name}.csv"
-            res.to_csv(p)
+            p = out / f"{file_stem(name)}.csv"
+            with p.open("w", newline="") as fh:
+                res.write_csv(fh)
             written.append(p)
         p = out / "result.json"
-        p.write_text(json.dumps(self.summary(), indent=2, default=_default))
+        p.write_text(json_text(self.summary(), indent=2, default=_default))
         written.append(p)
         if self.sheet:
             notes = "".join(f"- {' '.join(n.split())}\n" for n in self.notes)
@@ -198,6 +203,12 @@ class LessonResult:
             p.write_text(self.sheet + (f"\n## Notes on this run\n\n{notes}" if notes else ""))
             written.append(p)
         return written
+
+
+def file_stem(name: str) -> str:
+    """A file name made of ``name``: letters, digits, ``.``, ``_``, ``-``; no leading dot."""
+    stem = re.sub(r"[^A-Za-z0-9._-]", "_", name).lstrip(".")
+    return stem[:100] or "unnamed"
 
 
 def _default(o: Any) -> Any:
@@ -209,15 +220,16 @@ def _default(o: Any) -> Any:
 
 
 def _jsonable(o: Any) -> Any:
+    """Plain data for ``result.json`` (non-finite numbers are kept: :func:`lab.output.json_safe`
+    writes them as null with their reason)."""
     if isinstance(o, dict):
         return {k: _jsonable(v) for k, v in o.items()}
     if isinstance(o, list | tuple):
         return [_jsonable(v) for v in o]
     if isinstance(o, np.ndarray):
         return _jsonable(o.tolist())
-    if isinstance(o, np.floating | float):
-        v = float(o)
-        return v if math.isfinite(v) else str(v)
+    if isinstance(o, np.floating):
+        return float(o)
     if isinstance(o, np.integer):
         return int(o)
     return o

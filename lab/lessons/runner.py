@@ -6,13 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table as RichTable
 
 from lab.lessons import template
 from lab.lessons.experiments import experiment
 from lab.lessons.lesson_file import Lesson, load_lesson, plain_notes
 from lab.lessons.result import LessonResult
+from lab.text import terminal
 
 
 def run_lesson(name_or_path: str | Path | Lesson, quick: bool = False) -> LessonResult:
@@ -43,13 +43,13 @@ def print_result(result: LessonResult, console: Console | None = None) -> None:
     """Print a lesson's tables and notes."""
     console = console or Console()
     for t in result.tables:
-        rt = RichTable(title=escape(t.title))
+        rt = RichTable(title=terminal(t.title))
         for c in t.columns:
-            rt.add_column(escape(c))
+            rt.add_column(terminal(c))
         for row in t.rows:
-            rt.add_row(*[escape(f"{v:.4g}" if isinstance(v, float) else str(v)) for v in row])
+            rt.add_row(*[terminal(f"{v:.4g}" if isinstance(v, float) else v) for v in row])
         console.print(rt)
     for note in result.notes:
         # a note's line breaks come from the lesson file; let the terminal wrap it
         text = "\n\n".join(" ".join(par.split()) for par in note.split("\n\n"))
-        console.print(f"- {escape(text)}", highlight=False)
+        console.print(f"- {terminal(text)}", highlight=False)

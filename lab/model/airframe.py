@@ -9,7 +9,6 @@ moment about z_B, 2 and 4 a negative one: ``M_i = +-gamma F_i``.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -162,72 +161,16 @@ def available_airframes() -> list[str]:
     return sorted(p.stem for p in AIRFRAME_DIR.glob("*.toml"))
 
 
-#: the keys of an airframe file by table (README, "Airframe files"); [legs] takes any names
-AIRFRAME_KEYS = {
-    "": {"name", "source", "mass", "rotor", "drag", "legs"},
-    "mass": {"m", "r_off", "J_cg"},
-    "rotor": set(Rotor.__dataclass_fields__),
-    "drag": {"linear_B"},
-}
-
-
-def _numeric(value: object) -> bool:
-    """A number, or a (nested) list of numbers."""
-    if isinstance(value, list):
-        return all(_numeric(v) for v in value)
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _check_keys(data: dict, path: Path) -> None:
-    """Refuse a misspelt key of an airframe file (it would silently fall back to a default)
-    and a value that is not a number where one is needed."""
-    for table, allowed in (*AIRFRAME_KEYS.items(), ("legs", None)):
-        part = data.get(table, {}) if table else data
-        if not isinstance(part, dict):
-            raise ParameterError(f"{path}: {table}", part, f"must be a table [{table}]")
-        for key, value in part.items():
-            name = f"{table}.{key}" if table else key
-            if allowed is not None and key not in allowed:
-                raise ParameterError(
-                    f"{path}: {name}", value, f"unknown key; allowed: {sorted(allowed)}"
-                )
-            if table and not _numeric(value):
-                raise ParameterError(f"{path}: {name}", value, "must be a number or numbers")
-
-
 def load_airframe(name_or_path: str | Path = "ardrone2") -> Airframe:
-    """Read an airframe parameter file by name (``"ardrone2"``) or path."""
+    """Read an airframe parameter file by name (``"ardrone2"``) or path (its keys:
+    :mod:`lab.schema.airframe`)."""
+    from lab.schema.airframe import read_airframe  # the schema builds this module's objects
+
     path = Path(name_or_path)
     if not path.suffix:
         path = AIRFRAME_DIR / f"{name_or_path}.toml"
-    if not path.is_file():
+    if not path.exists():
         raise ParameterError(
             "airframe", str(name_or_path), f"no such airframe; choose from {available_airframes()}"
         )
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as exc:
-        raise ParameterError(str(path), "file", f"not a readable TOML file ({exc})") from None
-    _check_keys(data, path)
-    try:
-        mass = MassProperties.from_cg_inertia(
-            data["mass"]["m"], data["mass"].get("r_off", (0.0, 0.0, 0.0)), data["mass"]["J_cg"]
-        )
-        rotor = Rotor(**data["rotor"])
-        drag = linear_drag(data.get("drag", {}).get("linear_B", (0.0, 0.0, 0.0)))
-        legs = {k: tuple(float(x) for x in v) for k, v in data.get("legs", {}).items()}
-        return Airframe(
-            name=data["name"],
-            source=data.get("source", ""),
-            mass=mass,
-            rotor=rotor,
-            drag_B=drag,
-            legs=legs,
-        )
-    except KeyError as exc:
-        raise ParameterError(str(path), exc.args[0], "missing key in airframe file") from None
-    except ParameterError as exc:
-        raise ParameterError(f"{path}: {exc.name}", exc.value, exc.reason) from None
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(str(path), "file", f"cannot be read as an airframe ({exc})") from None
+    return read_airframe(path)

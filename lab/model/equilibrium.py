@@ -33,6 +33,8 @@ class HoverTrim:
         margin: smallest distance of a force to its nearest limit [N]; negative when
             infeasible (by how much the worst rotor is out of range).
         message: a sentence for the user.
+        cause: why it cannot hover: "gravity", "mass" (its weight against all four
+            rotors) or "cg" (one rotor out of range); "" if it can.
     """
 
     forces: np.ndarray
@@ -41,6 +43,7 @@ class HoverTrim:
     feasible: bool
     margin: float
     message: str
+    cause: str = ""
 
 
 def hover_wrench(mass: MassProperties, gravity: float = G_EARTH) -> tuple[float, np.ndarray]:
@@ -65,21 +68,51 @@ def hover_trim(mass: MassProperties, rotor: Rotor, gravity: float = G_EARTH) -> 
             f"hover is feasible: rotor forces {np.round(forces, 3).tolist()} N within "
             f"[{rotor.F_min:.3g}, {rotor.F_max:.3g}] N (margin {margin:.3g} N)"
         )
+        cause = ""
     else:
-        worst = int(np.argmin(np.minimum(lo, hi)))
-        side = "above the maximum" if hi[worst] < lo[worst] else "below the minimum"
-        msg = (
-            f"this vehicle cannot hover: rotor {worst + 1} would need {forces[worst]:.3g} N, "
-            f"{abs(margin):.3g} N {side} thrust of one rotor "
-            f"([{rotor.F_min:.3g}, {rotor.F_max:.3g}] N); the mass is too large or the CG "
-            f"({np.round(mass.r_off, 3).tolist()} m) too far from the centre"
+        cause, why = _infeasible_cause(mass, rotor, gravity, forces)
+        msg = "this vehicle cannot hover: " + why
+    return HoverTrim(forces, u_F, u_tau, feasible, margin, msg, cause)
+
+
+def _infeasible_cause(
+    mass: MassProperties, rotor: Rotor, gravity: float, forces: np.ndarray
+) -> tuple[str, str]:
+    """Why the rotors cannot give the hover forces, naming the real cause: the weight
+    against what four rotors give in all (the mass, or gravity if the same vehicle would
+    hover on Earth), else the CG."""
+    weight = mass.m * gravity
+    least, most = 4.0 * rotor.F_min, 4.0 * rotor.F_max
+    band = f"its four rotors give {least:.3g} to {most:.3g} N in all"
+    if weight < least or weight > most:
+        side = "below" if weight < least else "above"
+        if gravity != G_EARTH and least <= mass.m * G_EARTH <= most:
+            return "gravity", (
+                f"at gravity = {gravity:g} m/s^2 its weight, {weight:.3g} N, is {side} what "
+                f"{band}; the same vehicle hovers at {G_EARTH} m/s^2"
+            )
+        size = "too small" if weight < least else "too large"
+        return "mass", (
+            f"the mass {mass.m:.4g} kg is {size}: its weight at {gravity:g} m/s^2, "
+            f"{weight:.3g} N, is {side} what {band}"
         )
-    return HoverTrim(forces, u_F, u_tau, feasible, margin, msg)
+    lo, hi = forces - rotor.F_min, rotor.F_max - forces
+    worst = int(np.argmin(np.minimum(lo, hi)))
+    side = "above the maximum" if hi[worst] < lo[worst] else "below the minimum"
+    return "cg", (
+        f"the CG ({np.round(mass.r_off, 3).tolist()} m) is too far from the centre: rotor "
+        f"{worst + 1} would need {forces[worst]:.3g} N, {abs(min(lo[worst], hi[worst])):.3g} N "
+        f"{side} thrust of one rotor ([{rotor.F_min:.3g}, {rotor.F_max:.3g}] N)"
+    )
 
 
 def require_hover(mass: MassProperties, rotor: Rotor, gravity: float = G_EARTH) -> HoverTrim:
     """The hover trim, or :class:`InfeasibleHoverError` when the rotors cannot give it."""
     trim = hover_trim(mass, rotor, gravity)
     if not trim.feasible:
-        raise InfeasibleHoverError("mass properties", mass, trim.message)
+        name, value = {
+            "gravity": ("gravity", gravity),
+            "mass": ("mass", mass.m),
+        }.get(trim.cause, ("r_off", mass.r_off.tolist()))
+        raise InfeasibleHoverError(name, value, trim.message)
     return trim

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
@@ -68,9 +70,21 @@ class _Progress:
         self.bar.close()
 
 
-def _worker_init() -> None:
-    """In each worker process: one BLAS/OpenMP thread (see the module docstring)."""
+def _worker_init(parent: int) -> None:
+    """In each worker process: one BLAS/OpenMP thread (see the module docstring); Ctrl-C
+    and SIGTERM are the parent's to handle (it ends its workers), and a worker whose parent
+    dies is ended by the kernel (Linux), so no worker outlives its run."""
     threadpool_limits(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:  # the parent died before the call
+            os._exit(1)
 
 
 def _load_compiled() -> None:
@@ -78,11 +92,27 @@ def _load_compiled() -> None:
     simulate(Scenario(duration=0.01))
 
 
-def _pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of forked workers that inherit the compiled loop."""
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=mp.get_context("fork"), initializer=_worker_init
+@contextmanager
+def _pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A pool of forked workers that inherit the compiled loop. If the block is left by an
+    exception (Ctrl-C, SIGTERM, a failed job), the workers are ended at once, not waited for."""
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=mp.get_context("fork"),
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
     )
+    try:
+        yield pool
+    except BaseException:
+        processes = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            p.terminate()
+        for p in processes:
+            p.join(timeout=5)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _fly(job: tuple[Scenario, Callable[[Result], Any] | None]) -> Any:

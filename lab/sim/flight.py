@@ -18,7 +18,7 @@ import numpy as np
 
 from lab.control.architectures import ARCHITECTURES, L1Config
 from lab.control.baseline import BASELINE_STATE_SIZE
-from lab.control.l1 import L1S_SIZE
+from lab.control.l1 import L1P_SIZE, L1S_SIZE
 from lab.control.onboard import ONBOARD_STATE_SIZE, OnboardParams
 from lab.model.dynamics import X_SIZE, pack_vehicle
 from lab.model.equilibrium import hover_trim, require_hover
@@ -40,6 +40,27 @@ _STACKS = {
     "l1_attitude": K.STACK_L1,
     "velocity_tracking": K.STACK_VELOCITY,
 }
+
+
+def controller_stack(name: str) -> int:
+    """The compiled stack (``lab.sim.kernel.STACK_*``) that flies the controller ``name``.
+
+    This is the one place where a scenario's controller name is turned into a controller:
+    the built-in names of :data:`lab.sim.scenario.CONTROLLERS` are resolved here, for a
+    flight's start and for a switch in flight alike.
+
+    Raises:
+        ParameterError: for a name that is not a built-in controller (a plug-in spec
+            "path/to/file.py:ClassName" cannot be loaded by this lab).
+    """
+    if name in _STACKS:
+        return _STACKS[name]
+    raise ParameterError(
+        "controller",
+        name,
+        f"this lab flies only its built-in controllers {sorted(_STACKS)}; a plug-in "
+        "controller cannot be loaded",
+    )
 
 
 def _count_multiples(k0: int, k1: int, every: int) -> int:
@@ -73,7 +94,7 @@ class Flight:
         self.latency_samples = round(sc.sensor.latency * sc.sensor.rate)
         #: the command link holds the commands of the last command_delay seconds
         self.link_steps = round(sc.onboard.command_delay / self.dt) + 1
-        self.stack = _STACKS[sc.controller]
+        self.stack = controller_stack(sc.controller)
         if check_hover and sc.controller != "motors":
             for phase in sc.truth_phases():
                 require_hover(phase.hover_equivalent(), rot, sc.gravity)
@@ -106,7 +127,13 @@ class Flight:
         l1 = sc.l1_config()
         self.l1_arch = ARCHITECTURES[l1.architecture]
         self.l1K = l1.gains()
-        self.l1P = l1.pack(self.outer_period * self.dt)
+        try:
+            self.l1P = l1.pack(self.outer_period * self.dt)
+        except ParameterError:
+            if self.stack == K.STACK_L1:
+                raise
+            # not flown by this controller: checked again if the flight switches to L1
+            self.l1P = np.zeros((3, L1P_SIZE))
         self.fixed_forces = np.asarray(sc.fixed_forces, dtype=float)
         self.bounds = sc.volume.as_array()
         self._noise = NoiseStream(sc.sensor, sc.seed)
@@ -335,9 +362,10 @@ class Flight:
         config = sc.l1_config()  # validates the name and the architecture
         if controller == "motors":
             raise ParameterError("controller", controller, "cannot switch to motors mid-flight")
+        stack = controller_stack(controller)
         packed = config.pack(self.outer_period * self.dt)  # validates before anything changes
         self.scenario = sc
-        self.stack = _STACKS[controller]
+        self.stack = stack
         self.l1_arch = ARCHITECTURES[config.architecture]
         self.l1K = config.gains()
         self.l1P = packed

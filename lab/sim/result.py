@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import csv
-import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+
+from lab.output import Outputs, json_text
 
 if TYPE_CHECKING:
     from lab.sim.scenario import Scenario
@@ -180,17 +181,29 @@ class Result:
             cols[n] = self.signals[:, i]
         return cols
 
-    def to_csv(self, path: str | Path) -> None:
-        """Write every time series as CSV (one row per log sample)."""
+    def write_csv(self, fh: IO[str]) -> None:
+        """Write every time series as CSV (one row per log sample) to an open text file."""
         cols = self.columns()
-        with Path(path).open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols.keys())
-            w.writerows(np.column_stack(list(cols.values())).tolist())
+        w = csv.writer(fh)
+        w.writerow(cols.keys())
+        table = np.column_stack(list(cols.values()))
+        for start in range(0, len(table), 10_000):  # a block at a time: no second copy in lists
+            w.writerows(table[start : start + 10_000].tolist())
 
-    def to_json(self, path: str | Path, include_series: bool = False) -> None:
-        """Write the summary (and optionally the time series) as JSON."""
+    def json_text(self, include_series: bool = False) -> str:
+        """The summary (and optionally the time series) as JSON (non-finite numbers as null,
+        named under ``non_finite``)."""
         data = self.summary()
         if include_series:
             data["series"] = {k: v.tolist() for k, v in self.columns().items()}
-        Path(path).write_text(json.dumps(data, indent=2))
+        return json_text(data, indent=2)
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write every time series as CSV, whole or not at all (:class:`lab.output.Outputs`)."""
+        with Outputs() as out, out.open("csv", path, newline="") as fh:
+            self.write_csv(fh)
+
+    def to_json(self, path: str | Path, include_series: bool = False) -> None:
+        """Write the summary (and optionally the time series) as JSON, whole or not at all."""
+        with Outputs() as out, out.open("json", path) as fh:
+            fh.write(self.json_text(include_series))

@@ -8,6 +8,7 @@ rates + sensor + seed. Build one in Python, or read one from a TOML file
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +38,28 @@ CONTROLLERS = (
     "velocity_tracking",
     "motors",
 )
+
+#: a plug-in controller: a Python file and a class in it, "path/to/file.py:ClassName"
+PLUGIN_SPEC = re.compile(r"^(?P<path>[^:\x00]*[^:\x00/]\.py):(?P<cls>[A-Za-z_][A-Za-z0-9_]*)$")
+
+
+def check_controller_name(name: object) -> None:
+    """Refuse a controller that is neither a built-in name (:data:`CONTROLLERS`) nor a
+    well-formed plug-in spec ``"path/to/file.py:ClassName"`` (a ``.py`` path, a colon and a
+    Python identifier). Whether a plug-in can be loaded is decided where controllers are
+    resolved (:func:`lab.sim.flight.controller_stack`).
+
+    Raises:
+        ParameterError: naming ``controller`` and what it may be.
+    """
+    if isinstance(name, str) and (name in CONTROLLERS or PLUGIN_SPEC.match(name)):
+        return
+    raise ParameterError(
+        "controller",
+        name,
+        f"unknown controller; choose from {list(CONTROLLERS)} or give a plug-in as "
+        "'path/to/file.py:ClassName'",
+    )
 
 
 @dataclass(frozen=True)
@@ -177,12 +200,7 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if self.controller not in CONTROLLERS:
-            raise ParameterError(
-                "controller",
-                self.controller,
-                f"unknown controller; choose from {list(CONTROLLERS)}",
-            )
+        check_controller_name(self.controller)
         if not isinstance(self.duration, int | float) or not math.isfinite(self.duration):
             raise ParameterError("duration", self.duration, "must be a finite number of seconds")
         if self.duration <= 0:
@@ -206,7 +224,8 @@ class Scenario:
             )
         names: set[str] = set()
         hanging = False
-        for i, ev in enumerate(sorted(self.events, key=lambda e: e.t)):
+        # in time order; a mistake is named by the event's place in ``events``
+        for i, ev in sorted(enumerate(self.events), key=lambda p: p[1].t):
             where = f"events[{i}].t"
             if not isinstance(ev.t, int | float) or not math.isfinite(ev.t) or ev.t < 0:
                 raise ParameterError(where, ev.t, "an event time must be a number >= 0 s")

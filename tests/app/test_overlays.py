@@ -46,3 +46,22 @@ def test_the_bob_shows_while_it_hangs_and_hides_when_it_is_gone(overlays: Vehicl
     assert overlays.bob.position == pytest.approx((-0.1, 0.1, 0.4))
     overlays.set_pendulum(None, np.zeros(12))
     assert not overlays.bob.visible and not overlays.string.visible
+
+
+def test_the_drawn_vehicles_file_and_its_schema_have_the_same_keys(tmp_path):
+    """Every field of QuadGeometry is a key of assets/quadrotor.toml's schema and back; the
+    shipped file reads to its defaults; a typo is refused with its line."""
+    import dataclasses
+
+    import pytest
+
+    from lab.app.scene import ASSET, QuadGeometry
+    from lab.model.errors import InputFileError
+    from lab.schema.assets import keys
+
+    assert sorted(keys()) == sorted(f.name for f in dataclasses.fields(QuadGeometry))
+    assert QuadGeometry.from_toml(ASSET) == QuadGeometry()
+    bad = tmp_path / "q.toml"
+    bad.write_text(ASSET.read_text().replace("nose_color", "nose_colour"))
+    with pytest.raises(InputFileError, match=r"line \d+: body.nose_colour = .*unknown key"):
+        QuadGeometry.from_toml(bad)

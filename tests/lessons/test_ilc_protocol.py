@@ -17,7 +17,7 @@ from lab.lessons.lesson_file import load_lesson_by_name
 from lab.model.airframe import load_airframe
 from lab.model.pendulum import SuspendedPayload
 
-SETTINGS = load_lesson_by_name("ilc").settings
+SETTINGS = load_lesson_by_name("ilc").config
 
 
 def bob() -> SuspendedPayload:

@@ -191,7 +191,7 @@ def test_the_rule_catches_a_typed_result(tmp_path):
 def test_every_front_matter_text_is_checked_when_read():
     text = (
         '+++\nname = "m"\ntitle = "M"\nexperiment = "compare"\nvariants = ["baseline"]\n'
-        '[notes]\nx = "{{ oops"\n+++\n# M\n'
+        '[scenario]\nduration = 2.0\n[notes]\nx = "{{ oops"\n+++\n# M\n'
     )
     with pytest.raises(TemplateError, match=re.escape("m.md (notes.x): placeholder")):
         parse_lesson(text, "m.md")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -71,7 +70,7 @@ def test_a_user_written_scenario_flies_to_its_last_waypoint():
         ("duration = 'ten'\n", "duration", 1, "must be a number"),
         ("duration = nan\n", "duration", 1, "finite"),
         ("duration = 5\ncontroller = 'pid'\n", "controller", 2, "unknown controller"),
-        ("duration = 5\n[vehicle]\nmass = -1\n", "vehicle.m", None, "greater than zero"),
+        ("duration = 5\n[vehicle]\nmass = -1\n", "vehicle.mass", 3, "must be > 0 kg"),
         (
             "duration = 5\n[vehicle]\nJ_cg = [1e-3, 1e-3, 3e-3]\n",
             "vehicle.J",
@@ -90,7 +89,7 @@ def test_a_user_written_scenario_flies_to_its_last_waypoint():
             None,
             "after the end of the flight",
         ),
-        ("duration = 5\n[reference]\ntype = 'spiral'\n", "reference.type", 3, "unknown reference"),
+        ("duration = 5\n[reference]\ntype = 'spiral'\n", "reference.type", 3, "unknown type"),
         ("duration = 5\n[sensor]\nlatency = -0.1\n", "sensor.latency", 3, ">= 0"),
         ("duration = 5\nfoo = = 3\n", "file", 2, "not valid TOML"),
         (  # the second event's duration, not the flight's (line 1)
@@ -170,11 +169,11 @@ def test_each_l1_architecture_flies_from_a_file(controller):
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nomega_c = -1\n', "cutoff"),
+        ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nomega_c = -1\n', "must be > 0 rad/s"),
         ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nm = [1, 2]\n', "list of three"),
         (
             'duration = 4\ncontroller = "l1_position"\n[l1]\nfilter_order = 2\n',
-            "orders are 1 and 3",
+            "must be 1 or 3",
         ),
         ('duration = 4\ncontroller = "l1_attitude"\n[l1]\ngamma = 3\n', "unknown key"),
         ('duration = 4\ncontroller = "baseline"\n[l1]\nGamma = 3\n', "needs an L1 controller"),
@@ -187,8 +186,7 @@ def test_bad_l1_tables_are_named(text, words):
 
 def test_a_lessons_scenario_mistake_names_the_lessons_file_and_line(tmp_path):
     """Inside a lesson the scenario is the [scenario] table: lines count in the lesson file."""
-    from lab.lessons.experiments.common import lesson_scenario
-    from lab.lessons.lesson_file import load_lesson
+    from lab.lessons.lesson_file import LessonFileError, load_lesson
 
     text = (
         '+++\nname = "mine"\ntitle = "Mine"\nexperiment = "compare"\nvariants = ["baseline"]\n'
@@ -197,9 +195,9 @@ def test_a_lessons_scenario_mistake_names_the_lessons_file_and_line(tmp_path):
     path = tmp_path / "mine.md"
     path.write_text(text)
     with pytest.raises(ParameterError) as info:
-        lesson_scenario(load_lesson(path), quick=False)
-    assert isinstance(info.value, ScenarioFileError) and info.value.line == 8
-    assert f"{path} [scenario], line 8: seed = -1" in str(info.value)
+        load_lesson(path)  # refused when read, before anything runs
+    assert isinstance(info.value, LessonFileError) and info.value.line == 8
+    assert f"{path}, line 8: scenario.seed = -1: must be >= 0" in str(info.value)
 
 
 DRAG_FLIGHT = """
@@ -239,7 +237,7 @@ def test_a_scenarios_drag_reaches_the_truth_only():
         ("[0.1, -0.2, 0.0]", "must be >= 0 N/(m/s)"),
         ("[0.1, 0.2]", "must be a list of 3 numbers"),
         ("0.1", "must be a list of 3 numbers"),
-        ('["a", 0, 0]', "must be a list of 3 numbers"),
+        ('["a", 0, 0]', "must be a number in N/(m/s)"),
     ],
 )
 def test_bad_drag_is_named_with_its_line(drag, words):
@@ -277,31 +275,3 @@ def test_the_readmes_scenario_example_is_a_valid_scenario():
     block = text.split("```toml\n", 1)[1].split("```", 1)[0]
     sc = scenario_from_text(block, "README.md")
     assert sc.truth_drag_B.tolist() == [0.25, 0.25, 0.10] and sc.model.m == 0.429
-
-
-def test_the_readme_lists_every_key_of_an_airframe_file():
-    """The table of "Airframe files" names every key the reader accepts, and the shipped
-    files use no other."""
-    import tomllib
-
-    from lab.model.airframe import AIRFRAME_DIR, AIRFRAME_KEYS
-
-    def dotted(data: dict) -> set[str]:
-        return {
-            f"{t}.{k}" if isinstance(v, dict) else t
-            for t, v in data.items()
-            for k in (v if isinstance(v, dict) and t != "legs" else ["NAME"])
-        }
-
-    tables = {t for t in AIRFRAME_KEYS if t}
-    accepted = dotted({t: dict.fromkeys(AIRFRAME_KEYS[t]) for t in tables} | {"legs": {}})
-    accepted |= AIRFRAME_KEYS[""] - tables - {"legs"}
-    text = README.read_text().split("### Airframe files", 1)[1].split("\n## ", 1)[0]
-    documented = set()
-    for cell in re.findall(r"^\| `([^|]+)` \|", text, flags=re.M):
-        table, _, keys = cell.partition("] ") if cell.startswith("[") else ("", "", cell)
-        for key in re.split(r"`?, `?", keys):
-            documented.add(f"{table[1:]}.{key}" if table else key)
-    assert documented == accepted
-    for path in AIRFRAME_DIR.glob("*.toml"):
-        assert dotted(tomllib.loads(path.read_text())) <= accepted, path

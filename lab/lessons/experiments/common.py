@@ -10,7 +10,8 @@ from matplotlib.figure import Figure
 
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.style import color, label, subplots
-from lab.model.errors import ParameterError
+from lab.model.airframe import Airframe, load_airframe
+from lab.schema.scenario import airframe_path
 from lab.sim.result import Result, signal_units
 from lab.sim.scenario import Scenario
 from lab.sim.scenario_file import scenario_from_data
@@ -18,16 +19,23 @@ from lab.sim.scenario_file import scenario_from_data
 
 def lesson_scenario(lesson: Lesson, quick: bool, key: str = "scenario") -> Scenario:
     """The scenario of a lesson's ``[scenario]`` table (``quick_duration`` under --quick)."""
-    data = dict(lesson.settings.get(key, {}))
-    if "duration" not in data:
-        raise ParameterError(f"{lesson.name}: {key}.duration", None, "missing in the lesson")
-    if quick and "quick_duration" in lesson.settings:
-        data["duration"] = float(lesson.settings["quick_duration"])
-        events = [e for e in data.get("events", []) if e.get("t", 0.0) <= data["duration"]]
-        data["events"] = events
+    data = dict(lesson.settings[key])
+    quick_duration = getattr(lesson.config, "quick_duration", None)
+    if quick and quick_duration is not None:
+        data["duration"] = float(quick_duration)
+        data["events"] = [e for e in data.get("events", []) if e.get("t", 0.0) <= quick_duration]
     # line numbers count from the file's first line, the '+++' before the front matter
-    where = f"{lesson.path} [{key}]"
-    return scenario_from_data(data, where, lesson.front_matter, key, line_offset=1)
+    where = f"{lesson.path or lesson.name} [{key}]"
+    base = lesson.path.parent if lesson.path is not None else None
+    sc = scenario_from_data(data, where, lesson.front_matter, key, line_offset=1, base=base)
+    return sc if "name" in data else dataclasses.replace(sc, name=lesson.name)
+
+
+def lesson_airframe(lesson: Lesson, ref: str) -> Airframe:
+    """The airframe ``ref`` of a lesson's key: a shipped one's name, or a path relative to
+    the lesson file."""
+    base = lesson.path.parent if lesson.path is not None else None
+    return load_airframe(airframe_path(ref, base))
 
 
 def with_controller(sc: Scenario, controller: str) -> Scenario:
@@ -36,7 +44,7 @@ def with_controller(sc: Scenario, controller: str) -> Scenario:
 
 def window(lesson: Lesson, sc: Scenario) -> tuple[float, float]:
     """The metric window [t0, t1) in seconds, clipped to the flight."""
-    t0, t1 = lesson.settings.get("window", [0.0, sc.duration])
+    t0, t1 = lesson.config.window or [0.0, sc.duration]
     return float(t0), float(min(t1, sc.duration))
 
 

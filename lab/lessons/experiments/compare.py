@@ -73,7 +73,7 @@ STEADY_FRACTION = 0.25
 def scenarios(lesson: Lesson, quick: bool = False) -> dict[str, object]:
     """The flights of the lesson, by controller (the browser flies these side by side)."""
     base = lesson_scenario(lesson, quick)
-    return {v: with_controller(base, v) for v in lesson.settings.get("variants", ["baseline"])}
+    return {v: with_controller(base, v) for v in lesson.config.variants}
 
 
 def sensitivity_scenarios(lesson: Lesson, quick: bool = False) -> dict[str, dict[str, object]]:

@@ -34,6 +34,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import control as ct
 import numpy as np
@@ -100,21 +101,18 @@ class Protocol:
             )
 
 
-def protocol(settings: dict) -> Protocol:
-    """The lesson's iteration protocol: the figure-eight and the settling hover."""
-    goal, duration = figure_eight(settings)
-    return Protocol(goal, duration, settings.get("trajectory", {}).get("settle", 10.0))
+def protocol(config: Any) -> Protocol:
+    """The lesson's iteration protocol (its checked front matter, :class:`lab.schema.lesson.ILC`):
+    the figure-eight and the settling hover."""
+    goal, duration = figure_eight(config.trajectory)
+    return Protocol(goal, duration, config.trajectory.settle)
 
 
-def figure_eight(settings: dict) -> tuple[Path, float]:
+def figure_eight(tr: Any) -> tuple[Path, float]:
     """The desired trajectory r*_2 and the flight duration [s]."""
-    tr = settings.get("trajectory", {})
-    duration = float(tr.get("duration", 16.0))
-    lead = float(tr.get("lead_in", 2.0))
-    ramp = float(tr.get("ramp", 2.0))
-    period = float(tr.get("period", 10.0))
-    amp = np.array(tr.get("amplitude", [1.0, 0.6, 0.3]), dtype=float)
-    centre = np.array(tr.get("centre", [0.0, 0.0, 1.5]), dtype=float)
+    duration, lead, ramp, period = tr.duration, tr.lead_in, tr.ramp, tr.period
+    amp = np.array(tr.amplitude, dtype=float)
+    centre = np.array(tr.centre, dtype=float)
     t = np.arange(0.0, duration + 1e-9, 0.02)
     end = duration - 1.0
 
@@ -215,25 +213,25 @@ def _set_job(framework: str, run: Protocol, ilc: LiftedILC, iterations: int,
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    st = lesson.settings
-    run = protocol(st)
-    n_it = int(st.get("quick_iterations", 3) if quick else st.get("iterations", 10))
-    n_sets = int(st.get("quick_sets", 2) if quick else st.get("sets", 5))
-    params = ILCParams(**st.get("ilc", {}))
+    st, cfg = lesson.settings, lesson.config
+    run = protocol(cfg)
+    n_it = cfg.quick_iterations if quick else cfg.iterations
+    n_sets = cfg.quick_sets if quick else cfg.sets
+    params = ILCParams(**cfg.ilc.model_dump())
     N = round(run.duration / params.Ts)
-    pend_cfg = st.get("pendulum", {})
-    leg = load_airframe().leg(pend_cfg.get("leg", "back_left"))
-    swings = np.linspace(0.05, float(pend_cfg.get("swing_max", 0.25)), n_sets)
+    pend = cfg.pendulum
+    leg = load_airframe().leg(pend.leg)
+    swings = np.linspace(0.05, pend.swing_max, n_sets)
 
     def bob(i: int) -> SuspendedPayload:
         return SuspendedPayload(
-            float(pend_cfg.get("mass", 0.05)), float(pend_cfg.get("length", 0.55)), leg,
+            pend.mass, pend.length, leg,
             swing=float(swings[i]), azimuth=1.3 * i, name="pendulum",
         )  # fmt: skip
 
     #: the bob's small-swing frequency below a vehicle at rest, sqrt(g / length) [rad/s]
-    w_bob = math.sqrt(G_EARTH / float(pend_cfg.get("length", 0.55)))
-    prior = bool(st.get("initial_input_from_model", True))
+    w_bob = math.sqrt(G_EARTH / pend.length)
+    prior = cfg.initial_input_from_model
     # phase A: learn on the nominal vehicle (both frameworks in parallel)
     fresh = {fw: LiftedILC(models(fw), N, params) for fw in FRAMEWORKS}
     phase_a = run_jobs(

@@ -70,22 +70,21 @@ class Setup:
 
 
 def setup_from(lesson: Lesson, quick: bool) -> Setup:
-    s = lesson.settings
-    duration = float(s.get("duration", 16.0))
+    c = lesson.config
+    duration = c.duration
     scale = 1.0
-    if quick and "quick_duration" in s:
-        scale = float(s["quick_duration"]) / duration
-        duration = float(s["quick_duration"])
-    pole = s.get("plant_pole")
+    if quick and c.quick_duration is not None:
+        scale = c.quick_duration / duration
+        duration = c.quick_duration
     return Setup(
-        T=1.0 / float(s.get("rate", 70.0)),
+        T=1.0 / c.rate,
         duration=duration,
-        r_step_t=float(s.get("r_step_t", 1.0)) * scale,
-        sigma=float(s.get("sigma", 0.8)),
-        sigma_t=float(s.get("sigma_t", 6.0)) * scale,
-        noise_std=float(s.get("noise_std", 0.005)),
-        seed=int(s.get("seed", 0)),
-        plant_pole=None if pole is None else float(pole),
+        r_step_t=c.r_step_t * scale,
+        sigma=c.sigma,
+        sigma_t=c.sigma_t * scale,
+        noise_std=c.noise_std,
+        seed=c.seed,
+        plant_pole=c.plant_pole,
     )
 
 
@@ -247,13 +246,11 @@ def figure_sweep(
 
 # ------------------------------------------------------------------ run
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    s = lesson.settings
+    c = lesson.config
     su = setup_from(lesson, quick)
     base = default_axes("velocity")[0]
     out = LessonResult(lesson.name, lesson.title, quick=quick)
-    zoom = float(s.get("zoom", 1.0))
-    gammas = [float(v) for v in s.get("gammas", [100.0, 1000.0, 5000.0])]
-    cutoffs = [float(v) for v in s.get("cutoffs", [0.6, 1.8, 5.4])]
+    zoom, gammas, cutoffs = c.zoom, list(c.gammas), list(c.cutoffs)
     g_max = max_stable_gamma(base.m, su.T)
     sweeps: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {"Gamma": {}, "omega_c": {}}
     metrics: dict[str, dict[str, dict]] = {"Gamma": {}, "omega_c": {}}

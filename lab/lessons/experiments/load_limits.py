@@ -24,6 +24,8 @@ Front matter::
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
@@ -38,10 +40,11 @@ from lab.analysis.load_limits import (
     max_mass_closed_form,
     max_mass_map,
 )
+from lab.lessons.experiments.common import lesson_airframe
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import COLORS
-from lab.model.airframe import Airframe, load_airframe
+from lab.model.airframe import Airframe
 from lab.model.dynamics import G_EARTH
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
@@ -51,19 +54,19 @@ MARKERS = ["#111111", COLORS["reference"], COLORS["l1_attitude"], COLORS["baseli
 VEHICLE_COLORS = {"map": COLORS["l1_position"], "vehicle": COLORS["l1_velocity"]}
 
 
-def payload_of(spec: dict, af: Airframe, mass: float | None = None) -> RigidPayload:
-    """The rigid payload that loads the rotors like ``spec`` in hover (a bob hangs at rest)."""
-    pos = spec["position"]
+def payload_of(spec: Any, af: Airframe, mass: float | None = None) -> RigidPayload:
+    """The rigid payload that loads the rotors like ``spec`` (a checked ``[[payloads]]``
+    item) in hover (a bob hangs at rest)."""
+    pos = spec.position
     where = af.leg(pos) if isinstance(pos, str) else np.asarray(pos, dtype=float)
-    m = float(spec["mass"]) if mass is None else mass
-    name = str(spec.get("name", "payload"))
-    if "hang_length" in spec:
-        bob = SuspendedPayload(m, float(spec["hang_length"]), where, name=name)
+    m = spec.mass if mass is None else mass
+    if spec.hang_length is not None:
+        bob = SuspendedPayload(m, spec.hang_length, where, name=spec.name)
         return bob.hanging_equivalent()
-    return RigidPayload(m, where, np.asarray(spec.get("size", (0.0, 0.0, 0.0))), name)
+    return RigidPayload(m, where, np.asarray(spec.size), spec.name)
 
 
-def heaviest_payload(spec: dict, af: Airframe, gravity: float, tol: float = 1e-6) -> float:
+def heaviest_payload(spec: Any, af: Airframe, gravity: float, tol: float = 1e-6) -> float:
     """The largest payload mass [kg] of this kind at this point that still lets it hover.
 
     Bisection on the feasibility of the eq. 4.48 trim: a heavier payload both adds weight
@@ -151,17 +154,17 @@ def mark_payloads(fig, marks: list[dict]) -> None:
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    s = lesson.settings
+    c = lesson.config
     g = G_EARTH
-    n = int(s.get("quick_n_points", 41) if quick else s.get("n_points", 161))
+    n = c.quick_n_points if quick else c.n_points
     n += 1 - n % 2  # odd, so that the centre is on the grid
     out = LessonResult(lesson.name, lesson.title, quick=quick)
     maps: dict[str, tuple[Airframe, LoadLimitMap]] = {}
     stats: dict[str, dict] = {}
-    for key, af_name in (("map", s.get("airframe", "hummingbird")), ("vehicle", s.get("vehicle"))):
+    for key, af_name in (("map", c.airframe), ("vehicle", c.vehicle)):
         if af_name is None:
             continue
-        af = load_airframe(af_name)
+        af = lesson_airframe(lesson, af_name)
         axis = default_offsets(af.rotor, n)
         lm = max_mass_map(af.rotor, axis, axis, g)
         closed = max_mass_closed_form(af.rotor, axis, axis, g)
@@ -199,9 +202,9 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         out.metrics["ardrone"] = stats["vehicle"]
         nominal = af.mass
         marks.append(_mark("no payload", nominal, af, g, None))
-        for spec in s.get("payloads", []):
+        for spec in c.payloads:
             vehicle = nominal.with_payload(payload_of(spec, af))
-            marks.append(_mark(str(spec.get("name", "payload")), vehicle, af, g, spec))
+            marks.append(_mark(spec.name, vehicle, af, g, spec))
         out.metrics["payloads"] = {mk["name"]: mk for mk in marks}
     # tables
     rows = [
@@ -297,7 +300,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
 
 
 def _mark(
-    name: str, vehicle: MassProperties, af: Airframe, g: float, spec: dict | None
+    name: str, vehicle: MassProperties, af: Airframe, g: float, spec: Any
 ) -> dict[str, object]:
     feas = hover_feasibility(vehicle, af.rotor, g)
     return {

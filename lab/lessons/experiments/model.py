@@ -278,7 +278,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     # (b) hover trim and the offset-CG flight
     sc = lesson_scenario(lesson, quick, "offset")
     res = simulate(sc)
-    win = float(lesson.settings.get("steady_window", 3.0))
+    win = lesson.config.steady_window
     if quick:  # a short flight: average only its last quarter
         win = min(win, 0.25 * res.t_final)
     t0 = max(0.0, res.t_final - win)
@@ -316,11 +316,11 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             *[round(float(f), 4) for f in flown_forces],
         ]
     )
-    for case in lesson.settings.get("trim_cases", []):
-        pos = case["position"]
+    for case in lesson.config.trim_cases:
+        pos = case.position
         where = af.leg(pos) if isinstance(pos, str) else np.asarray(pos, dtype=float)
-        name = str(case.get("name", "payload"))
-        vehicles[name] = af.mass.with_payload(RigidPayload(float(case["mass"]), where, name=name))
+        name = case.name
+        vehicles[name] = af.mass.with_payload(RigidPayload(case.mass, where, name=name))
         rows.append(trim_row(name, vehicles[name], sc))
     trims = {k: hover_trim(v, af.rotor, sc.gravity) for k, v in vehicles.items()}
     out.metrics["hover_trim"] = {

@@ -43,10 +43,10 @@ from lab.analysis.observability import (
     observability_report,
     random_state,
 )
+from lab.lessons.experiments.common import lesson_airframe
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import COLORS
-from lab.model.airframe import load_airframe
 from lab.model.mass_properties import MassProperties
 
 PALETTE = [
@@ -127,10 +127,10 @@ def lost_summary(rep: ObservabilityReport) -> str:
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    s = lesson.settings
-    af = load_airframe(s.get("airframe", "ardrone2"))
+    c = lesson.config
+    af = lesson_airframe(lesson, c.airframe)
     arm, gamma = af.rotor.arm_length, af.rotor.gamma
-    seed = int(s.get("seed", 7))
+    seed = c.seed
     rng = np.random.default_rng(seed)
     mass = random_mass(rng)
     x = random_state(rng)
@@ -156,7 +156,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     }
 
     # the thesis's "for any value of the extended state": many random points
-    n_pts = int(s.get("quick_n_points", 5) if quick else s.get("n_points", 50))
+    n_pts = c.quick_n_points if quick else c.n_points
     ranks, ratios = [], []
     for _ in range(n_pts):
         rep = observability_report(random_state(rng), random_mass(rng), arm, gamma)
@@ -173,20 +173,20 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     # the sensor / input / state cases
     cases = []
     reports: dict[str, ObservabilityReport] = {}
-    for i, c in enumerate(s.get("cases", [])):
-        name = str(c.get("name", f"case {i + 1}"))
-        point = hover_state() if c.get("point", "random") == "hover" else x
-        mp = centred if c.get("cg", "random") == "centred" else mass
-        inputs = c.get("inputs", "all")
+    specs = {case.name: case for case in c.cases}
+    for case in c.cases:
+        name = case.name
+        point = hover_state() if case.point == "hover" else x
+        mp = centred if case.cg == "centred" else mass
         rep = observability_report(
             point,
             mp,
             arm,
             gamma,
-            outputs=c.get("outputs", "all"),
-            inputs=inputs,
-            order=int(c.get("order", 1)),
-            scheme=str(c.get("scheme", "thesis")),
+            outputs=case.outputs,
+            inputs=case.inputs,
+            order=case.order,
+            scheme=case.scheme,
         )
         reports[name] = rep
         cases.append(
@@ -196,34 +196,34 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
                 "inputs": list(rep.inputs),
                 "order": rep.order,
                 "scheme": rep.scheme,
-                "point": c.get("point", "random"),
-                "cg": c.get("cg", "random"),
+                "point": case.point,
+                "cg": case.cg,
                 "rank": rep.rank,
                 "n_states": rep.n_states,
                 "n_lost": rep.n_states - rep.rank,
                 "lost_states": list(rep.unobservable_states),
                 "lost_parameters": list(rep.unobservable_parameters),
                 "directions": [str(d) for d in rep.unobservable],
-                "thesis_rank": c.get("thesis"),
+                "thesis_rank": case.thesis,
                 "message": rep.message,
             }
         )
     out.metrics["cases"] = cases
     rows = []
-    for c, (name, rep) in zip(cases, reports.items(), strict=True):
-        spec = next(d for d in s.get("cases", []) if str(d.get("name")) == name)
-        where = "hover" if c["point"] == "hover" else "random"
-        if c["cg"] == "centred":
+    for row, (name, rep) in zip(cases, reports.items(), strict=True):
+        spec = specs[name]
+        where = "hover" if row["point"] == "hover" else "random"
+        if row["cg"] == "centred":
             where += ", CG centred"
         rows.append(
             [
                 name,
-                describe_outputs(spec.get("outputs", "all")),
-                describe_inputs(spec.get("inputs", "all")),
-                f"0..{c['order']} {c['scheme']}",
+                describe_outputs(spec.outputs),
+                describe_inputs(spec.inputs),
+                f"0..{row['order']} {row['scheme']}",
                 where,
                 rep.rank,
-                c["thesis_rank"] if c["thesis_rank"] is not None else "-",
+                row["thesis_rank"] if row["thesis_rank"] is not None else "-",
                 lost_summary(rep),
             ]
         )
@@ -245,7 +245,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     )
 
     # the symbolic path of Appendix A
-    if s.get("symbolic", True) and not quick:
+    if c.symbolic and not quick:
         from lab.analysis.observability_symbolic import symbolic_observability_report
 
         t0 = time.perf_counter()

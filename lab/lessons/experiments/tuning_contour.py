@@ -32,6 +32,7 @@ whose cost is ``rise`` above it, None if none is) and the same under ``beyond.no
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -41,6 +42,7 @@ from lab.lessons.experiments.common import lesson_scenario, window
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import subplots
+from lab.schema.lesson import arange
 from lab.sim.batch import run_many
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -57,14 +59,12 @@ def _cost(res: Result) -> float:
     return res.cost(*_WINDOW)
 
 
-def grid(settings: dict, quick: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The omega_c and pole grids [rad/s], [1/s]."""
-    g = settings.get("grid", {})
-    w = np.arange(*g.get("omega_c", [1.0, 2.0001, 0.1]))
-    m = np.arange(*g.get("pole", [1.5, 4.2001, 0.3]))
+def grid(config: Any, quick: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The omega_c and pole grids [rad/s], [1/s] of a lesson's checked ``[grid]``."""
+    w, m = arange(config.grid.omega_c), arange(config.grid.pole)
     if quick:
         w, m = w[:: max(1, len(w) // 3)], m[:: max(1, len(m) // 3)]
-    return np.round(w, 6), np.round(m, 6)
+    return w, m
 
 
 def sweep_scenarios(base: Scenario, omegas: np.ndarray, poles: np.ndarray) -> list[Scenario]:
@@ -106,13 +106,12 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     global _WINDOW
     base = lesson_scenario(lesson, quick)
     _WINDOW = window(lesson, base)
-    omegas, poles = grid(lesson.settings, quick)
+    omegas, poles = grid(lesson.config, quick)
     jobs = sweep_scenarios(base, omegas, poles)
-    beyond = lesson.settings.get("beyond")
-    if beyond:
-        line = np.round(np.arange(*beyond["omega_c"]), 6)
-        line = line[:: 3 if quick else 1]
-        pole = np.array([float(beyond["pole"])])
+    beyond = lesson.config.beyond
+    if beyond is not None:
+        line = arange(beyond.omega_c)[:: 3 if quick else 1]
+        pole = np.array([beyond.pole])
         jobs += sweep_scenarios(base, line, pole) + sweep_scenarios(without_lags(base), line, pole)
     flown = np.array(run_many(jobs, reduce=_cost, progress=lesson.name))
     costs = flown[: len(poles) * len(omegas)].reshape(len(poles), len(omegas))
@@ -134,7 +133,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "command_delay_s": base.onboard.command_delay,
         "att_cmd_tau_s": base.onboard.att_cmd_tau,
     }
-    if beyond:
+    if beyond is not None:
         n = len(line)
         rest = flown[costs.size :]
         out.metrics["beyond"] = {

@@ -321,7 +321,7 @@ def figure_signals(results: dict[float, Result], prefix: str, unit: str, t_event
 
 # ------------------------------------------------------------------ run
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    s = lesson.settings
+    s, c = lesson.settings, lesson.config
     out = LessonResult(lesson.name, lesson.title, quick=quick)
     axes = default_axes("velocity")
     K = L1Config("velocity").K
@@ -340,7 +340,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             ref_rows,
         )
     )
-    designs = [dict(d) for d in s.get("designs", [])]
+    designs = [d.model_dump() for d in c.designs]
     design_rows = []
     for d in designs:
         m, k = tuning_from_zeta_omega(float(d["zeta"]), float(d["omega_0"]))
@@ -363,15 +363,15 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     # 2. the L1-norm condition
     base = lesson_scenario(lesson, quick)  # the analysis identifies A(s) on its vehicle
     A = plant_model(0, base.onboard)
-    L = float(s.get("L", 0.1))
-    lo, hi = (float(v) for v in s.get("condition_range", [0.3, 40.0]))
-    n = int(s.get("quick_condition_points", 30) if quick else s.get("condition_points", 80))
+    L = c.L
+    lo, hi = c.condition_range
+    n = c.quick_condition_points if quick else c.condition_points
     cut_grid = np.geomspace(lo, hi, n)
     m_xy, K_xy, wc_default = axes[0].m, K[0], axes[0].omega_c
     scan = condition_scan(A, m_xy, K_xy, L, cut_grid)
     holds = [a.condition_holds for a in scan]
     lower, upper = condition_edges(A, m_xy, K_xy, L, cut_grid, holds, 3 if quick else 7)
-    flown = [float(v) for v in s.get("cutoffs", [1.8, 3.0, 4.5, 8.0])]
+    flown = list(c.cutoffs)
     at_flown = {
         w: analyze_velocity_l1(VelocityL1Params(A=A, m=m_xy, omega_c=w, K=K_xy, L=L)) for w in flown
     }
@@ -396,23 +396,16 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
 
     # 3. the flights
     t0, t1 = window(lesson, base)
-    width = float(s.get("ripple_window", 0.5))
+    width = c.ripple_window
     flights = cutoff_scenarios(base, flown)
-    onset_list = [
-        float(v)
-        for v in (
-            s.get("quick_onset_cutoffs", [2.5, 4.0, 6.0])
-            if quick
-            else s.get("onset_cutoffs", [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 8.0])
-        )
-    ]
+    onset_list = list(c.quick_onset_cutoffs if quick else c.onset_cutoffs)
     clean = cutoff_scenarios(base, onset_list, noiseless=True)
     jobs = list(flights.values()) + list(clean.values())
     results_all = run_many(jobs, progress=lesson.name)
     results = dict(zip(flights, results_all[: len(flights)], strict=True))
     clean_res = dict(zip(clean, results_all[len(flights) :], strict=True))
     fm = {w: flight_metrics(r, t0, t1, width) for w, r in results.items()}
-    threshold = float(s.get("onset_ripple", 0.005))
+    threshold = c.onset_ripple
     clean_ripple = {
         w: flight_metrics(r, t0, t1, width)["u_ripple_late_x_m_s"] for w, r in clean_res.items()
     }

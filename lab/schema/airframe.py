@@ -1,0 +1,111 @@
+"""The schema of an airframe file (``lab/model/airframes/*.toml``): the nominal mass
+properties, the rotors and their limits, the drag and the named attachment points.
+
+:func:`read_airframe` reads one into the core's :class:`~lab.model.airframe.Airframe`,
+whose own objects check the physics (the inertia, ``omega_min < omega_max``, ...).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field, ValidationError
+
+from lab.model.airframe import Airframe, Rotor, linear_drag
+from lab.model.errors import InputFileError
+from lab.model.mass_properties import MassProperties
+from lab.schema.fields import Inertia, Key, Label, Table, Text, num, table_of, vector
+from lab.schema.files import parse_toml, read_text
+from lab.schema.problems import Doc, Refused, at, problems_from, raise_problems
+
+#: largest airframe file read [bytes]
+MAX_AIRFRAME_BYTES = 200_000
+
+Rotor_ = table_of(
+    Rotor,
+    "RotorTable",
+    {
+        "arm_length": Key("m", gt=0.0),
+        "k_f": Key("N/rpm^2", gt=0.0),
+        "gamma": Key("m", gt=0.0),
+        "omega_min": Key("rpm", ge=0.0),
+        "omega_max": Key("rpm", gt=0.0),
+        "motor_tau": Key("s", ge=0.0),
+    },
+    "rotor",
+)
+
+
+class AirframeMass(Table):
+    """[mass]: the nominal mass properties, no payload."""
+
+    m: Annotated[num("kg", gt=0.0), Field(description="nominal mass")]
+    r_off: Annotated[
+        vector(3, "m"), Field(description="CG offset from the geometric centre O_B, body frame")
+    ] = [0.0, 0.0, 0.0]
+    J_cg: Annotated[
+        Inertia, Field(description="inertia about the CG: 3 principal moments or a 3x3 matrix")
+    ]
+
+
+class AirframeDrag(Table):
+    """[drag]: linear drag on the body velocity, at O_B."""
+
+    linear_B: Annotated[
+        vector(3, "N/(m/s)", ge=0.0, why="0 turns drag off on that axis"),
+        Field(description="linear drag on the body velocity (x, y, z)"),
+    ] = [0.0, 0.0, 0.0]
+
+
+LegName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,63}$")]
+
+
+class AirframeFile(Table):
+    """An airframe file."""
+
+    name: Annotated[Label, Field(description="display name")]
+    source: Annotated[Text, Field(description="where the numbers come from")] = ""
+    mass: AirframeMass
+    rotor: Rotor_  # type: ignore[valid-type]
+    drag: AirframeDrag = AirframeDrag()
+    legs: Annotated[
+        dict[LegName, vector(3, "m")],  # type: ignore[valid-type]
+        Field(
+            max_length=64,
+            description='named attachment points [x, y, z], body frame (an event\'s "position")',
+        ),
+        Doc(expects="a table of NAME = [x, y, z] in m"),
+    ] = {}
+
+
+class AirframeFileError(InputFileError):
+    """An airframe file that cannot be read: names the file, the key, its line and why."""
+
+
+def airframe_from_text(text: str, path: str) -> Airframe:
+    """The airframe of an airframe file's text (``path`` for messages)."""
+    data = parse_toml(text, path, AirframeFileError)
+    try:
+        doc = AirframeFile.model_validate(data)
+    except ValidationError as exc:
+        raise_problems(problems_from(exc, AirframeFile), path, text, AirframeFileError)
+    try:
+        with at(("mass",), {"m": "m", "J": "J_cg"}):
+            mass = MassProperties.from_cg_inertia(
+                doc.mass.m, np.array(doc.mass.r_off), np.array(doc.mass.J_cg)
+            )
+        with at(("rotor",)):
+            rotor = Rotor(**doc.rotor.model_dump())
+        with at(("drag",), {"linear_B": "linear_B"}):
+            drag = linear_drag(doc.drag.linear_B)
+    except Refused as exc:
+        raise_problems(exc.problems, path, text, AirframeFileError)
+    legs = {k: tuple(v) for k, v in doc.legs.items()}
+    return Airframe(doc.name, doc.source, mass, rotor, drag, legs)  # type: ignore[arg-type]
+
+
+def read_airframe(path: str | Path) -> Airframe:
+    """Read the airframe file ``path`` (a regular file, TOML, of the schema above)."""
+    return airframe_from_text(read_text(path, MAX_AIRFRAME_BYTES, AirframeFileError), str(path))

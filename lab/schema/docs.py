@@ -1,0 +1,255 @@
+"""The key tables of the documentation, written from the schemas (they cannot drift).
+
+``python -m lab.schema.docs`` (``make docs``) writes ``docs/scenario-file.md``,
+``docs/lesson-file.md``, ``docs/airframe-file.md``, ``docs/assets-file.md``,
+``docs/command-line.md`` and the airframe table of the README (between its
+``<!-- keys:airframe -->`` markers); ``tests/test_schema_docs.py`` checks that the files in
+the repository are what this module writes.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import types
+from pathlib import Path
+from typing import Any, Literal, Union, get_args, get_origin
+
+import annotated_types as at
+from pydantic import BaseModel
+from pydantic.fields import FieldInfo
+from pydantic_core import PydanticUndefined
+
+from lab.schema.problems import Doc, _member_tag, expects, unwrap
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _bounds(meta: list[Any], lengths: bool = True) -> list[str]:
+    out = []
+    meta = [x for m in meta for x in ([m, *m.metadata] if isinstance(m, FieldInfo) else [m])]
+    lo = next((m.min_length for m in meta if isinstance(m, at.MinLen)), None)
+    for m in meta:
+        for attr, op in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            v = getattr(m, attr, None)
+            if v is not None and isinstance(m, at.Gt | at.Ge | at.Lt | at.Le | at.Interval):
+                out.append(f"{op} {v:g}" if isinstance(v, float) else f"{op} {v}")
+        if lengths and isinstance(m, at.MaxLen) and m.max_length != lo:
+            out.append(f"at most {m.max_length} items")
+    return out
+
+
+def _range(tp: Any, meta: list[Any]) -> str:
+    """The bounds of a key (for a list, of its items)."""
+    tp, inner = unwrap(tp)
+    parts = _bounds(meta + inner, lengths=tp is not str)
+    if get_origin(tp) is list and get_args(tp):
+        _, item_meta = unwrap(get_args(tp)[0])
+        parts = [p for p in parts if not p.startswith("at most")] + [
+            f"each {b}" for b in _bounds(item_meta)
+        ]
+        parts += [p for p in _bounds(meta + inner) if p.startswith("at most")]
+    if get_origin(tp) in (Union, types.UnionType):
+        for m in get_args(tp):
+            if m is type(None):
+                continue
+            m_tp, m_meta = unwrap(m)
+            if get_origin(m_tp) is list:
+                continue
+            parts += _bounds(m_meta)
+    return ", ".join(dict.fromkeys(parts))
+
+
+def _doc(meta: list[Any]) -> Doc:
+    docs = [m for m in meta if isinstance(m, Doc)]
+    return docs[-1] if docs else Doc()
+
+
+def _takes(tp: Any, doc: Doc) -> str:
+    text = expects(tp, Doc(expects=doc.expects))
+    return text.replace(f" in {doc.unit}", "") if doc.unit else text
+
+
+def _default(field: FieldInfo) -> str:
+    if field.is_required():
+        return "required"
+    d = field.default
+    if d is None or d is PydanticUndefined:
+        return "-"
+    if isinstance(d, BaseModel):
+        return "-"
+    if isinstance(d, bool):
+        return "true" if d else "false"
+    if isinstance(d, str):
+        return f'"{d}"'
+    if isinstance(d, float):
+        return f"{d:g}"
+    return str(d)
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _is_model(tp: Any) -> bool:
+    return isinstance(tp, type) and issubclass(tp, BaseModel)
+
+
+def _models(tp: Any) -> list[Any] | None:
+    """The models of a discriminated union (or None)."""
+    tp, _ = unwrap(tp)
+    if get_origin(tp) in (Union, types.UnionType):
+        members = [unwrap(m)[0] for m in get_args(tp) if m is not type(None)]
+        if members and all(_is_model(m) for m in members):
+            return members
+    return None
+
+
+def table(model: type[BaseModel], where: str = "") -> list[str]:
+    """Markdown rows ``| key | takes | unit | default | range | meaning |`` of a model's
+    keys; sub-tables follow as their own rows (``[vehicle] mass``)."""
+    rows, later = [], []
+    for name, field in model.model_fields.items():
+        key = field.alias or name
+        tp, meta = field.annotation, list(field.metadata)
+        base, inner = unwrap(tp)
+        doc = _doc(meta + inner)
+        if _is_model(base) and base.model_fields:
+            later.append((f"{where}[{key}]" if not where else f"{where[:-1]}.{key}]", base))
+            continue
+        members = _models(base)
+        if members is None and get_origin(base) is list and get_args(base):
+            members = _models(get_args(base)[0])
+            if members is not None:
+                for m in members:
+                    later.append((f'[[{key}]] type = "{_member_tag(m)}"', m))
+                continue
+            item = unwrap(get_args(base)[0])[0]
+            if _is_model(item):
+                later.append((f"{where} `{key}[i]`" if where else f"[[{key}]]", item))
+                continue
+        if members is not None:
+            for m in members:
+                later.append((f'[{key}] type = "{_member_tag(m)}"', m))
+            continue
+        if get_origin(base) is Literal and len(get_args(base)) == 1:
+            here = f"{where} `{key}`" if where else f"`{key}`"
+            tag = get_args(base)[0]
+            rows.append(f'| {here} | "{tag}" | - | required | - | selects this table |')
+            continue
+        unit = doc.unit or "-"
+        rows.append(
+            "| "
+            + " | ".join(
+                _cell(c)
+                for c in (
+                    f"{where}{' ' if where else ''}`{key}`",
+                    _takes(tp, doc),
+                    unit,
+                    _default(field),
+                    _range(tp, meta),
+                    field.description or "",
+                )
+            )
+            + " |"
+        )
+    for sub_where, sub in later:
+        rows += table(sub, sub_where)
+    return rows
+
+
+HEADER = ["| key | takes | unit | default | range | meaning |", "|---|---|---|---|---|---|"]
+
+
+def markdown_table(model: type[BaseModel], where: str = "") -> str:
+    return "\n".join(HEADER + table(model, where))
+
+
+def _page(title: str, intro: str, sections: list[tuple[str, type[BaseModel]]]) -> str:
+    out = [
+        f"# {title}",
+        "",
+        "<!-- written by python -m lab.schema.docs; do not edit -->",
+        "",
+        intro,
+        "",
+    ]
+    for heading, model in sections:
+        if heading:
+            out += [f"## {heading}", ""]
+        out += [markdown_table(model), ""]
+    return "\n".join(out)
+
+
+def pages() -> dict[str, str]:
+    """The generated documentation files, by path relative to the repository."""
+    from lab.schema import assets, cli, lesson
+    from lab.schema.airframe import AirframeFile
+    from lab.schema.scenario import ScenarioFile
+
+    unit_note = (
+        'Numbers are strict: `true` is not a number, `"5"` is not five, `3.0` is not a whole '
+        "number. Unknown keys are refused; a mistake names the file, the key, its line, the "
+        "value and the reason. Ranges are checked here; the physics (a positive-definite "
+        "inertia, a CG the rotors can hold, a stable predictor, Gamma against the loop rate) "
+        "by the simulation core when the file is built."
+    )
+    lesson_sections = [("Every lesson", lesson.Common)] + [
+        (f'experiment = "{name}"', model) for name, model in lesson.EXPERIMENTS.items()
+    ]
+    return {
+        "docs/scenario-file.md": _page(
+            "Scenario files",
+            "A scenario is a TOML file (`l1lab run FLIGHT.toml`; the README's \"Writing a "
+            'scenario" has an example). ' + unit_note,
+            [("", ScenarioFile)],
+        ),
+        "docs/lesson-file.md": _page(
+            "Lesson front matter",
+            "A lesson's front matter is TOML between `+++` lines; `experiment` picks its "
+            "keys. A scenario table (`[scenario]`, `[tumble]`, `[offset]`) takes the keys of "
+            "a scenario file (docs/scenario-file.md). " + unit_note,
+            lesson_sections,
+        ),
+        "docs/airframe-file.md": _page("Airframe files", unit_note, [("", AirframeFile)]),
+        "docs/assets-file.md": _page(
+            "The drawn vehicle (assets/quadrotor.toml)",
+            "Display only: nothing here enters the simulation. " + unit_note,
+            [("", assets.AssetsFile)],
+        ),
+        "docs/command-line.md": _page(
+            "Command-line options",
+            "Each command's options, as `l1lab COMMAND --help` lists them, checked before "
+            "anything runs.",
+            [
+                (f"l1lab {name}", model)
+                for name, model in cli.COMMANDS.items()
+                if model.model_fields
+            ],
+        ),
+    }
+
+
+README_BLOCK = re.compile(r"<!-- keys:airframe -->\n(.*?)<!-- /keys -->", re.S)
+
+
+def readme(text: str) -> str:
+    """The README with its airframe key table written from the schema."""
+    from lab.schema.airframe import AirframeFile
+
+    block = f"<!-- keys:airframe -->\n{markdown_table(AirframeFile)}\n<!-- /keys -->"
+    return README_BLOCK.sub(lambda _: block, text)
+
+
+def main() -> int:
+    for rel, text in pages().items():
+        (ROOT / rel).write_text(text)
+        print(f"wrote {rel}")
+    path = ROOT / "README.md"
+    path.write_text(readme(path.read_text()))
+    print("wrote README.md (airframe keys)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,235 @@
+"""The building blocks of the schemas: strict numbers with units, vectors, texts, names.
+
+Strict means what a file says is what it means: ``true`` is not a number, ``"5"`` is not
+five, ``3.0`` is not a whole number, a text is not a list. Numbers are finite (no ``nan``
+or ``inf``) unless a key says otherwise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import unicodedata
+from typing import Annotated, Any, Union
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, create_model
+from pydantic_core import PydanticCustomError
+
+from lab.model.errors import ParameterError
+from lab.schema.problems import Doc
+
+#: every table of every file: strict types, unknown keys refused
+STRICT = ConfigDict(strict=True, extra="forbid", frozen=True, validate_default=False)
+
+
+class Table(BaseModel):
+    """A table of a file (strict, unknown keys refused)."""
+
+    model_config = STRICT
+
+
+Num = Annotated[float, Field(allow_inf_nan=False)]
+Whole = int
+
+
+def _plain_text(text: str) -> str:
+    """Refuse control characters (terminal escapes, bells, NULs) in a file's text; line
+    breaks and tabs are text."""
+    for i, ch in enumerate(text):
+        if ch not in "\n\t" and unicodedata.category(ch) in ("Cc", "Cf") and ch != "\u200d":
+            raise PydanticCustomError(
+                "control_character",
+                "contains the control character {char} at position {at}: a file's text is "
+                "printed as text and cannot carry terminal codes",
+                {"char": repr(ch), "at": i},
+            )
+    return text
+
+
+#: a text of a file (a description, a note): no control characters
+Text = Annotated[str, Field(max_length=20_000), AfterValidator(_plain_text)]
+#: a one-line label (a title, a payload's name)
+Label = Annotated[
+    str,
+    Field(min_length=1, max_length=200, pattern=r"^[^\n]*$"),
+    AfterValidator(_plain_text),
+    Doc(expects="a one-line text of 1 to 200 characters"),
+]
+
+
+def num(
+    unit: str,
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    why: str = "",
+    allow_inf: bool = False,
+) -> Any:
+    """The type of a number in ``unit`` with its bounds (``why``: the reason for them)."""
+    return Annotated[
+        float, Field(gt=gt, ge=ge, lt=lt, le=le, allow_inf_nan=allow_inf), Doc(unit=unit, why=why)
+    ]
+
+
+def whole(unit: str = "-", *, ge: int | None = None, le: int | None = None, why: str = "") -> Any:
+    """The type of a whole number (a count, a seed) with its bounds."""
+    return Annotated[int, Field(ge=ge, le=le), Doc(unit=unit, why=why)]
+
+
+def vector(
+    n: int, unit: str, *, ge: float | None = None, le_abs: float | None = None, why: str = ""
+) -> Any:
+    """The type of a list of ``n`` numbers in ``unit`` (each >= ``ge``, |each| <= ``le_abs``)."""
+    item = Annotated[
+        float,
+        Field(
+            allow_inf_nan=False,
+            ge=ge if ge is not None else (-le_abs if le_abs else None),
+            le=le_abs,
+        ),
+        Doc(unit=unit, why=why),
+    ]
+    names = "[x, y, z]" if n == 3 else f"{n} numbers"
+    return Annotated[
+        list[item],  # type: ignore[valid-type]
+        Field(min_length=n, max_length=n),
+        Doc(
+            unit=unit,
+            expects=f"a list of {n} numbers {names if n == 3 else ''}".rstrip() + f" in {unit}",
+        ),
+    ]
+
+
+def one_of(pick: Any, doc: Doc, **members: Any) -> Any:
+    """A value of one of several forms, told apart by ``pick(value) -> name`` (so that a
+    mistake is reported once, against the form the value has, not against every form)."""
+    tagged = tuple(Annotated[tp, Tag(name)] for name, tp in members.items())
+    return Annotated[Union[tagged], Discriminator(pick), doc]  # noqa: UP007
+
+
+def _is_list(v: object) -> str:
+    return "list" if isinstance(v, list) else "one"
+
+
+def per_axis(item: Any, what: str, unit: str = "") -> Any:
+    """One value for all three axes (x, y, z), or a list of three."""
+    return one_of(
+        _is_list,
+        Doc(unit=unit, expects=f"{what}, or a list of three (x, y, z)"),
+        one=item,
+        list=Annotated[list[item], Field(min_length=3, max_length=3)],  # type: ignore[valid-type]
+    )
+
+
+def _matrix_or_moments(v: object) -> str:
+    return "matrix" if isinstance(v, list) and v and isinstance(v[0], list) else "moments"
+
+
+#: an inertia: three principal moments on the body axes, or a 3x3 matrix [kg m^2]
+Inertia = one_of(
+    _matrix_or_moments,
+    Doc(unit="kg m^2", expects="3 principal moments [Ixx, Iyy, Izz] or a 3x3 matrix in kg m^2"),
+    moments=vector(3, "kg m^2"),
+    matrix=Annotated[list[vector(3, "kg m^2")], Field(min_length=3, max_length=3)],  # type: ignore[misc]
+)
+
+
+def _leg_or_point(v: object) -> str:
+    return "leg" if isinstance(v, str) else "point"
+
+
+#: where a payload sits: a leg of the airframe by name, or a point [x, y, z] of the body frame
+LegOrPoint = one_of(
+    _leg_or_point,
+    Doc(unit="m", expects="a leg name of the airframe or [x, y, z] in m (body frame)"),
+    leg=Annotated[str, Field(min_length=1, max_length=100)],
+    point=vector(3, "m"),
+)
+
+
+def _controller(name: str) -> str:
+    from lab.sim.scenario import check_controller_name
+
+    try:
+        check_controller_name(name)
+    except ParameterError as exc:
+        raise PydanticCustomError("controller", exc.reason) from None
+    return name
+
+
+#: a controller: a built-in name, or a plug-in "path/to/file.py:ClassName"
+ControllerName = Annotated[str, AfterValidator(_controller)]
+
+#: an airframe: a shipped one by name, or a path to an airframe file
+AirframeRef = Annotated[
+    str,
+    Field(min_length=1, max_length=1000),
+    AfterValidator(_plain_text),
+    Doc(expects='a shipped airframe\'s name ("ardrone2") or the path of an airframe .toml file'),
+]
+
+
+# ----------------------------------------------------------------- tables from dataclasses
+def attribute_docs(cls: type) -> dict[str, str]:
+    """The ``Attributes:`` of a class's docstring, by name (one line each)."""
+    text = (cls.__doc__ or "").split("Attributes:", 1)
+    if len(text) < 2:
+        return {}
+    out: dict[str, str] = {}
+    current = None
+    for line in text[1].splitlines():
+        m = re.match(r"^\s{4,8}(\w+):\s*(.*)$", line)
+        if m and (current is None or len(line) - len(line.lstrip()) <= 8):
+            current = m.group(1)
+            out[current] = m.group(2).strip()
+        elif current and line.strip() and not re.match(r"^\S", line):
+            out[current] += " " + line.strip()
+        elif not line.strip() and current and out[current]:
+            current = None
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Key:
+    """How one field of a core dataclass is written in a file: its type, unit and bounds."""
+
+    unit: str
+    tp: Any = float
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    why: str = ""
+    allow_inf: bool = False
+
+
+def table_of(cls: type, name: str, keys: dict[str, Key], prefix: str = "") -> type[Table]:
+    """A strict table with one key per field of the dataclass ``cls`` (same names, same
+    defaults, the meaning from its docstring), typed and bounded by ``keys``.
+
+    Raises:
+        KeyError: a field of ``cls`` has no entry in ``keys`` (the schema would drift from
+            the core).
+    """
+    docs = attribute_docs(cls)
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name.startswith("_"):
+            continue
+        k = keys[f.name]
+        tp = Annotated[
+            k.tp,
+            Field(gt=k.gt, ge=k.ge, lt=k.lt, le=k.le, allow_inf_nan=k.allow_inf)
+            if k.tp is float
+            else Field(gt=k.gt, ge=k.ge, lt=k.lt, le=k.le),
+            Doc(unit=k.unit, why=k.why),
+        ]
+        default = f.default if f.default is not dataclasses.MISSING else ...
+        fields[f.name] = (tp, Field(default, description=docs.get(f.name, "")))
+    extra = set(keys) - {f.name for f in dataclasses.fields(cls)}
+    if extra:
+        raise KeyError(f"{name}: keys {sorted(extra)} are not fields of {cls.__name__}")
+    model = create_model(name, __base__=Table, __doc__=f"[{prefix}] of a file.", **fields)
+    return model

@@ -1,0 +1,687 @@
+"""The schema of a lesson's front matter: the keys every lesson has, and each experiment's.
+
+``experiment`` picks the table of keys; a scenario table (``[scenario]``, the model lesson's
+``[tumble]`` and ``[offset]``) is a scenario file's schema (:mod:`lab.schema.scenario`).
+:func:`check` then builds what the run will build (its scenarios, its L1 axes at its rates,
+its ILC tuning, ...) so that the core's physics checks and the bounds on work refuse a
+lesson before it runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import Field
+
+from lab.control.ilc import ILCParams
+from lab.schema import limits
+from lab.schema.fields import (
+    AirframeRef,
+    ControllerName,
+    Key,
+    Label,
+    LegOrPoint,
+    Table,
+    Text,
+    num,
+    one_of,
+    table_of,
+    vector,
+    whole,
+)
+from lab.schema.problems import Doc, Loc, Problem, Refused, at
+from lab.schema.scenario import Onboard_, ScenarioFile, Sensor_, build, load_airframe_at
+
+LessonName = Annotated[
+    str,
+    Field(pattern=r"^[a-z0-9][a-z0-9-]{0,62}$"),
+    Doc(expects="lower-case letters, digits and '-' (at most 63), e.g. \"my-step\""),
+]
+Duration = num("s", gt=0.0, le=limits.DURATION_MAX, why="an hour: a flight's whole record is kept")
+
+
+Window = Annotated[
+    vector(2, "s", ge=0.0),
+    Field(description="the metric window [t0, t1]"),
+    Doc(unit="s", expects="[t0, t1], two times in s"),
+]
+
+
+def _is_table(v: object) -> str:
+    return "table" if isinstance(v, dict) else "number"
+
+
+_Leaf = num("-")
+_Level2 = one_of(
+    _is_table, Doc(expects="a number or a table of numbers"), number=_Leaf, table=dict[str, _Leaf]
+)
+ThesisTable = Annotated[
+    dict[
+        str,
+        one_of(
+            _is_table,
+            Doc(expects="a number or a table of numbers"),
+            number=_Leaf,
+            table=dict[str, _Level2],
+        ),
+    ],
+    Field(description="the thesis's numbers, printed beside the lab's (numbers only)"),
+    Doc(expects="a table of the thesis's numbers"),
+]
+Notes = Annotated[
+    dict[Annotated[str, Field(max_length=100)], Text],
+    Field(
+        max_length=50,
+        description="texts shown with the results; they may cite the run's metrics as "
+        "{{ name:format }}",
+    ),
+    Doc(expects='a table of texts (key = "...")'),
+]
+QuickDuration = Annotated[Duration, Field(description="flight length under --quick")]
+
+
+class Common(Table):
+    """The keys every lesson has."""
+
+    name: Annotated[LessonName, Field(description="the lesson's name (l1lab run NAME, out/NAME)")]
+    title: Annotated[Label, Field(description="display title")]
+    thesis: ThesisTable = {}
+    notes: Notes = {}
+
+
+#: the scenario tables a compare lesson's ``[[sensitivity]]`` item may override
+SENSITIVITY_TABLES = ("onboard", "sensor")
+
+
+class Sensitivity(Table):
+    """A [[sensitivity]] item: the same flights with another vehicle response."""
+
+    name: Annotated[Label, Field(description="what changes, in a few words")]
+    why: Annotated[Text, Field(description="the value and where it comes from")] = ""
+    note: Annotated[Text, Field(description="shown under its table (headless runs only)")] = ""
+    onboard: Onboard_ = None  # type: ignore[valid-type]
+    sensor: Sensor_ = None  # type: ignore[valid-type]
+
+
+class Compare(Common):
+    """experiment = "compare": one scenario flown by several controllers (eq. 7.7)."""
+
+    experiment: Literal["compare"]
+    variants: Annotated[
+        list[ControllerName],
+        Field(min_length=1, max_length=limits.VARIANTS_MAX, description="the controllers flown"),
+        Doc(expects="a list of controllers", why="each is a flight"),
+    ] = ["baseline"]
+    window: Window = None  # type: ignore[assignment]
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    scenario: Annotated[ScenarioFile, Field(description="the flight (a scenario file's keys)")]
+    sensitivity: Annotated[
+        list[Sensitivity],
+        Field(max_length=limits.SENSITIVITY_MAX, description="the same flights with overrides"),
+        Doc(expects="a list of [[sensitivity]] tables", why="each flies every variant again"),
+    ] = []
+
+
+class TrimCase(Table):
+    name: Annotated[Label, Field(description="row name")] = "payload"
+    mass: Annotated[num("kg", gt=0.0), Field(description="payload mass")]
+    position: Annotated[LegOrPoint, Field(description="where on the nominal airframe")]
+
+
+class Model(Common):
+    """experiment = "model": torque-free tumbling, and the hover of an offset CG."""
+
+    experiment: Literal["model"]
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    steady_window: Annotated[
+        num("s", gt=0.0), Field(description="end of the hover flight taken as steady")
+    ] = 3.0
+    tumble: Annotated[ScenarioFile, Field(description='a scenario, controller "motors"')]
+    offset: Annotated[ScenarioFile, Field(description="a scenario with an offset-CG [vehicle]")]
+    trim_cases: Annotated[
+        list[TrimCase],
+        Field(max_length=limits.ROWS_MAX, description="extra rows of the rotor-force table"),
+    ] = []
+
+
+GridPoints = Annotated[
+    whole(ge=3, le=limits.LOAD_MAP_POINTS_MAX, why="16 s of bisection per map at 401"),
+    Field(description="grid points per axis (made odd: the centre is on the grid)"),
+]
+
+
+class Payload(Table):
+    name: Annotated[Label, Field(description="its label")] = "payload"
+    mass: Annotated[num("kg", gt=0.0), Field(description="payload mass")]
+    position: Annotated[LegOrPoint, Field(description="a leg of the vehicle, or [x, y, z] m")]
+    size: Annotated[vector(3, "m", ge=0.0), Field(description="box size")] = [0.0, 0.0, 0.0]
+    hang_length: Annotated[
+        num("m", gt=0.0, le=10.0), Field(description="a pendulum on a string of this length")
+    ] = None  # type: ignore[assignment]
+
+
+class LoadLimits(Common):
+    """experiment = "load-limits": the map of Fig. 4.2, payloads marked on it."""
+
+    experiment: Literal["load-limits"]
+    airframe: Annotated[AirframeRef, Field(description="the vehicle of the map")] = "hummingbird"
+    vehicle: Annotated[AirframeRef, Field(description="the vehicle the payloads are put on")] = None  # type: ignore[assignment]
+    n_points: GridPoints = 161
+    quick_n_points: GridPoints = 41
+    payloads: Annotated[
+        list[Payload], Field(max_length=limits.ROWS_MAX, description="payloads marked")
+    ] = []
+
+
+class Case(Table):
+    name: Annotated[Label, Field(description="row name (unique)")]
+    outputs: Annotated[
+        one_of(
+            lambda v: "list" if isinstance(v, list) else "one",
+            Doc(expects="a state or group name, or a list of them"),
+            one=str,
+            list=list[str],
+        ),
+        Field(
+            description='"all", a group (position, attitude, velocity, rates), a state, or a list'
+        ),
+    ] = "all"
+    inputs: Annotated[
+        one_of(
+            lambda v: "list" if isinstance(v, list) else "one",
+            Doc(expects='"all", or a list of rotors 1..4'),
+            one=Literal["all"],
+            list=list[Annotated[int, Field(ge=1, le=4)]],
+        ),
+        Field(description='"all", [] for the drift only, or rotors [1, 2, ...]'),
+    ] = "all"
+    order: Annotated[whole(ge=0, le=2), Field(description="highest Lie-derivative order")] = 1
+    scheme: Annotated[
+        Literal["thesis", "mixed"], Field(description='"thesis" (Appendix A) or "mixed"')
+    ] = "thesis"
+    point: Annotated[Literal["random", "hover"], Field(description="the state evaluated")] = (
+        "random"
+    )
+    cg: Annotated[Literal["random", "centred"], Field(description="the CG")] = "random"
+    thesis: Annotated[whole(ge=0, le=22), Field(description="the rank the thesis reports")] = None  # type: ignore[assignment]
+
+
+ObsPoints = Annotated[
+    whole(ge=1, le=limits.OBSERVABILITY_POINTS_MAX, why="0.32 s each"),
+    Field(description="random points of the full-state rank check"),
+]
+
+
+class Observability(Common):
+    """experiment = "observability": the rank of the augmented system's observability matrix."""
+
+    experiment: Literal["observability"]
+    airframe: Annotated[AirframeRef, Field(description="arm length and drag-moment ratio")] = (
+        "ardrone2"
+    )
+    seed: Annotated[whole(ge=0), Field(description="the random state and mass properties")] = 7
+    n_points: ObsPoints = 50
+    quick_n_points: ObsPoints = 5
+    symbolic: Annotated[
+        bool, Field(description="also the sympy path of Appendix A (not under --quick)")
+    ] = True
+    cases: Annotated[
+        list[Case], Field(max_length=limits.OBSERVABILITY_CASES_MAX, description="sensor sets")
+    ] = []
+
+
+Sweep = Annotated[
+    list[num("-", gt=0.0)],
+    Field(min_length=1, max_length=limits.L1_BASICS_SWEEP_MAX),
+    Doc(expects="a list of numbers > 0", why="each value flies twice"),
+]
+
+
+class L1Basics(Common):
+    """experiment = "l1-basics": one L1 axis, and what Gamma and omega_c do."""
+
+    experiment: Literal["l1-basics"]
+    rate: Annotated[
+        num("Hz", gt=0.0, le=limits.L1_BASICS_RATE_MAX), Field(description="the L1 loop rate")
+    ] = 70.0
+    duration: Annotated[Duration, Field(description="length of each run")] = 16.0
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    r_step_t: Annotated[num("s", ge=0.0), Field(description="the reference steps from 0 to 1")] = (
+        1.0
+    )
+    sigma: Annotated[
+        num("-", ge=-100.0, le=100.0), Field(description="the step disturbance at the plant input")
+    ] = 0.8
+    sigma_t: Annotated[num("s", ge=0.0), Field(description="when it steps")] = 6.0
+    noise_std: Annotated[
+        num("-", ge=0.0, le=10.0), Field(description="measurement noise on y (std)")
+    ] = 0.005
+    seed: Annotated[whole(ge=0), Field(description="noise seed")] = 0
+    plant_pole: Annotated[
+        num("1/s", gt=0.0),
+        Field(description="a of the plant a/(s + a) (default: m, the plant is M)"),
+    ] = None  # type: ignore[assignment]
+    gammas: Annotated[Sweep, Field(description="the Gamma sweep")] = [100.0, 1000.0, 5000.0]
+    cutoffs: Annotated[Sweep, Field(description="the omega_c sweep [rad/s]")] = [0.6, 1.8, 5.4]
+    zoom: Annotated[num("s", gt=0.0), Field(description="of the noisy runs shown at the end")] = 1.0
+
+
+class Trajectory(Table):
+    """[trajectory]: the figure-eight, starting and ending at rest."""
+
+    duration: Annotated[
+        num("s", gt=2.0, le=600.0), Field(description="length of the measured iteration")
+    ] = 16.0
+    lead_in: Annotated[num("s", ge=0.0), Field(description="at rest before it moves")] = 2.0
+    ramp: Annotated[num("s", gt=0.0), Field(description="of the amplitude's rise and fall")] = 2.0
+    period: Annotated[num("s", gt=0.0), Field(description="of the figure-eight")] = 10.0
+    amplitude: Annotated[vector(3, "m", le_abs=10.0), Field(description="(x, y, z)")] = [
+        1.0,
+        0.6,
+        0.3,
+    ]
+    centre: Annotated[vector(3, "m"), Field(description="the figure's centre")] = [0.0, 0.0, 1.5]
+    settle: Annotated[
+        num("s", ge=0.0, le=600.0), Field(description="hover before each iteration")
+    ] = 10.0
+
+
+ILC_ = table_of(
+    ILCParams,
+    "ILCTable",
+    {
+        "Ts": Key("s", gt=0.0, le=1.0),
+        "p0": Key("m^2", gt=0.0),
+        "mv": Key("m^2", gt=0.0),
+        "learning_rate": Key("-", ge=0.0),
+        "alpha": Key("-", ge=0.0),
+        "penalty": Key("-", tp=Literal["size", "slope", "curvature"]),
+        "bound": Key("m", gt=0.0, allow_inf=True),
+        "lead_in": Key("s", ge=0.0),
+    },
+    "ilc",
+)
+
+
+class Pendulum(Table):
+    """[pendulum]: hung after the learning iterations."""
+
+    mass: Annotated[num("kg", gt=0.0), Field(description="bob mass")] = 0.05
+    length: Annotated[num("m", gt=0.0, le=10.0), Field(description="string length")] = 0.55
+    leg: Annotated[str, Field(max_length=100, description="the leg it hangs from")] = "back_left"
+    swing_max: Annotated[
+        num("rad", ge=0.05, lt=math.pi / 2, why="the sets start with swings from 0.05 rad to this"),
+        Field(description="the largest initial swing"),
+    ] = 0.25
+
+
+class ILC(Common):
+    """experiment = "ilc": L1-ILC against PD-ILC, then a pendulum."""
+
+    experiment: Literal["ilc"]
+    iterations: Annotated[
+        whole(ge=1, le=limits.ILC_ITERATIONS_MAX), Field(description="learning iterations")
+    ] = 10
+    sets: Annotated[
+        whole(ge=1, le=limits.ILC_SETS_MAX), Field(description="sets with the pendulum")
+    ] = 5
+    quick_iterations: Annotated[
+        whole(ge=1, le=limits.ILC_ITERATIONS_MAX), Field(description="under --quick")
+    ] = 3
+    quick_sets: Annotated[
+        whole(ge=1, le=limits.ILC_SETS_MAX), Field(description="under --quick")
+    ] = 2
+    initial_input_from_model: Annotated[
+        bool, Field(description="the first input inverts the lifted model")
+    ] = True
+    trajectory: Trajectory = Trajectory()
+    ilc: ILC_ = ILC_()  # type: ignore[valid-type]
+    pendulum: Pendulum = Pendulum()
+
+
+Arange = Annotated[
+    vector(3, "-"),
+    Field(description="[start, stop, step] as numpy.arange"),
+    Doc(expects="[start, stop, step], three numbers"),
+]
+
+
+class Grid(Table):
+    """[grid]: the tuning grid."""
+
+    omega_c: Annotated[Arange, Field(description="x/y cutoff [rad/s]")] = [1.0, 2.0001, 0.1]
+    pole: Annotated[Arange, Field(description="m of M(s) in x and y [1/s]")] = [1.5, 4.2001, 0.3]
+
+
+class Beyond(Table):
+    """[beyond]: the cutoff past the grid at one pole, with and without the lags."""
+
+    pole: Annotated[num("1/s", gt=0.0), Field(description="m of M(s)")]
+    omega_c: Annotated[Arange, Field(description="cutoffs [rad/s]")]
+
+
+class TuningContour(Common):
+    """experiment = "tuning-contour": the cost landscape over omega_c and the pole (eq. 7.9)."""
+
+    experiment: Literal["tuning-contour"]
+    window: Window = None  # type: ignore[assignment]
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    grid: Grid = Grid()
+    beyond: Beyond = None  # type: ignore[assignment]
+    scenario: Annotated[ScenarioFile, Field(description="the flight (controller l1_velocity)")]
+
+
+class Design(Table):
+    zeta: Annotated[num("-", gt=0.0), Field(description="damping ratio")]
+    omega_0: Annotated[num("rad/s", gt=0.0), Field(description="natural frequency")]
+
+
+Cutoffs = Annotated[
+    list[num("rad/s", gt=0.0)],
+    Field(min_length=1, max_length=limits.GUIDELINE_CUTOFFS_MAX),
+    Doc(expects="a list of cutoffs > 0 in rad/s", why="each is a flight"),
+]
+ConditionPoints = Annotated[
+    whole(ge=2, le=limits.CONDITION_POINTS_MAX), Field(description="cutoffs of the condition scan")
+]
+
+
+class TuningGuideline(Common):
+    """experiment = "tuning-guideline": zeta, omega_0, the L1-norm condition, a high cutoff."""
+
+    experiment: Literal["tuning-guideline"]
+    window: Window = None  # type: ignore[assignment]
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    cutoffs: Annotated[Cutoffs, Field(description="flown (x and y axes)")] = [1.8, 3.0, 4.5, 8.0]
+    onset_cutoffs: Annotated[Cutoffs, Field(description="flown with a perfect sensor")] = [
+        2.0,
+        2.5,
+        3.0,
+        3.5,
+        4.0,
+        4.5,
+        5.0,
+        6.0,
+        8.0,
+    ]
+    quick_onset_cutoffs: Annotated[Cutoffs, Field(description="under --quick")] = [2.5, 4.0, 6.0]
+    onset_ripple: Annotated[
+        num("m/s", gt=0.0), Field(description="u ripple that counts as oscillating")
+    ] = 0.005
+    ripple_window: Annotated[
+        num("s", gt=0.0, le=60.0), Field(description="ripple = u minus its moving mean")
+    ] = 0.5
+    L: Annotated[
+        num("1/s", gt=0.0), Field(description="Lipschitz bound of the L1-norm condition")
+    ] = 0.1
+    condition_range: Annotated[
+        vector(2, "rad/s", ge=0.0), Field(description="[lowest, highest] cutoff of the scan")
+    ] = [0.3, 40.0]
+    condition_points: ConditionPoints = 80
+    quick_condition_points: ConditionPoints = 30
+    designs: Annotated[
+        list[Design],
+        Field(max_length=limits.ROWS_MAX, description="(zeta, omega_0) -> (m, K) by eq. 6.56"),
+    ] = []
+    scenario: Annotated[ScenarioFile, Field(description="the flight (controller l1_velocity)")]
+
+
+FrontMatter = Annotated[
+    Compare | Model | LoadLimits | Observability | L1Basics | ILC | TuningContour | TuningGuideline,
+    Field(discriminator="experiment"),
+]
+
+#: the table of keys of each experiment
+EXPERIMENTS: dict[str, type[Common]] = {
+    "compare": Compare, "model": Model, "load-limits": LoadLimits, "observability": Observability,
+    "l1-basics": L1Basics, "ilc": ILC, "tuning-contour": TuningContour,
+    "tuning-guideline": TuningGuideline,
+}  # fmt: skip
+
+#: the keys of each experiment's scenario tables
+SCENARIO_TABLES = {"compare": ("scenario",), "model": ("tumble", "offset"),
+                   "tuning-contour": ("scenario",), "tuning-guideline": ("scenario",)}  # fmt: skip
+
+
+# ----------------------------------------------------------------- cross-key checks
+def _refuse(loc: Loc, value: object, reason: str) -> None:
+    raise Refused([Problem(loc, value, reason)])
+
+
+def arange(spec: list[float]) -> np.ndarray:
+    """The values of a ``[start, stop, step]`` line, as the tuning-contour experiment takes them."""
+    return np.round(np.arange(*spec), 6)
+
+
+def quick_scenario(sc: ScenarioFile, quick_duration: float | None) -> ScenarioFile:
+    """A lesson's scenario under --quick: the quick duration, the events that fit in it."""
+    if quick_duration is None:
+        return sc
+    events = [e for e in sc.events if e.t <= quick_duration]
+    return sc.model_copy(update={"duration": quick_duration, "events": events})
+
+
+def check(doc: Any, raw: dict[str, Any], base: Path | None) -> None:
+    """Build what the run builds and refuse what the core refuses, or what is too much work.
+
+    Raises:
+        Refused: the problems, at their keys.
+    """
+    scenarios = {}
+    for key in SCENARIO_TABLES.get(doc.experiment, ()):
+        sc = getattr(doc, key)
+        scenarios[key] = build(sc, base, doc.name, (key,))
+        quick = getattr(doc, "quick_duration", None)
+        if quick is not None:
+            if quick > sc.duration:
+                _refuse(
+                    ("quick_duration",), quick, f"must be <= {key}.duration = {sc.duration:g} s"
+                )
+            build(quick_scenario(sc, quick), base, doc.name, (key,))
+    _windows(doc, scenarios)
+    _CHECKS[doc.experiment](doc, raw, base, scenarios)
+
+
+def _windows(doc: Any, scenarios: dict[str, Any]) -> None:
+    w = getattr(doc, "window", None)
+    if w is None:
+        return
+    duration = scenarios["scenario"].duration
+    if not w[0] < w[1]:
+        _refuse(("window",), w, "must have t0 < t1 [s]")
+    if w[1] > duration:
+        _refuse(("window",), w, f"ends after the flight: scenario.duration = {duration:g} s")
+    quick = doc.quick_duration
+    if quick is not None and w[0] >= quick:
+        _refuse(("window",), w, f"starts after the quick run ends: quick_duration = {quick:g} s")
+
+
+def _budget(loc: Loc, value: object, flown_s: float, kept_s: float = 0.0) -> None:
+    if flown_s > limits.LESSON_FLIGHT_MAX:
+        most = limits.LESSON_FLIGHT_MAX / 3600
+        _refuse(loc, value, f"the run would fly {flown_s / 3600:.3g} hours; at most {most:g} "
+                "hours of flight fit one lesson run")  # fmt: skip
+    if kept_s > limits.LESSON_RECORDED_MAX:
+        most = limits.LESSON_RECORDED_MAX / 3600
+        _refuse(loc, value, f"the run would keep {kept_s / 3600:.3g} hours of flight records; "
+                f"at most {most:g} hours fit one lesson run")  # fmt: skip
+
+
+def _check_compare(doc: Compare, raw: dict, base: Path | None, scenarios: dict) -> None:
+    for i, v in enumerate(doc.variants):
+        if v in doc.variants[:i]:
+            _refuse(("variants", i), v, "is listed twice")
+    names = [s.name for s in doc.sensitivity]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            _refuse(("sensitivity", i, "name"), name, "another sensitivity has this name")
+    for i in range(len(doc.sensitivity)):
+        data = dict(raw["scenario"])
+        for table in SENSITIVITY_TABLES:
+            over = raw.get("sensitivity", [])[i].get(table)
+            if over is not None:
+                data[table] = {**data.get(table, {}), **over}
+        sc = ScenarioFile.model_validate(data)
+        build(sc, base, doc.name, ("sensitivity", i))
+    n = len(doc.variants) * (1 + len(doc.sensitivity))
+    flown = n * doc.scenario.duration
+    _budget(("variants",), doc.variants, flown, flown)
+
+
+def _check_model(doc: Model, raw: dict, base: Path | None, scenarios: dict) -> None:
+    af = scenarios["offset"].airframe
+    for i, case in enumerate(doc.trim_cases):
+        if isinstance(case.position, str):
+            with at(("trim_cases", i), {"leg": "position"}):
+                af.leg(case.position)
+    flown = 2 * doc.tumble.duration + doc.offset.duration
+    _budget(("tumble", "duration"), doc.tumble.duration, flown, flown)
+
+
+def _check_load_limits(doc: LoadLimits, raw: dict, base: Path | None, scenarios: dict) -> None:
+    load_airframe_at(("airframe",), doc.airframe, base)
+    if doc.vehicle is None:
+        if doc.payloads:
+            _refuse(
+                ("payloads",), "[[payloads]]", "payloads are put on the vehicle: set vehicle too"
+            )
+        return
+    af = load_airframe_at(("vehicle",), doc.vehicle, base)
+    for i, p in enumerate(doc.payloads):
+        if isinstance(p.position, str):
+            with at(("payloads", i), {"leg": "position"}):
+                af.leg(p.position)
+
+
+def _check_observability(doc: Observability, raw: dict, base: Path | None, scenarios: dict) -> None:
+    from lab.analysis.observability import resolve_inputs, resolve_outputs
+
+    load_airframe_at(("airframe",), doc.airframe, base)
+    names = [c.name for c in doc.cases]
+    for i, c in enumerate(doc.cases):
+        if c.name in names[:i]:
+            _refuse(("cases", i, "name"), c.name, "another case has this name")
+        with at(("cases", i)):
+            resolve_outputs(c.outputs)
+            resolve_inputs(c.inputs)
+
+
+def _check_l1_basics(doc: L1Basics, raw: dict, base: Path | None, scenarios: dict) -> None:
+    from lab.control.architectures import default_axes
+    from lab.control.l1 import pack_l1_axis
+
+    duration = doc.duration
+    steps = duration * doc.rate
+    if steps > limits.L1_BASICS_STEPS_MAX:
+        _refuse(("duration",), duration, f"with rate = {doc.rate:g} Hz a run is {steps:.3g} steps; "
+                f"at most {limits.L1_BASICS_STEPS_MAX:,} fit")  # fmt: skip
+    if doc.quick_duration is not None and doc.quick_duration > duration:
+        _refuse(("quick_duration",), doc.quick_duration, f"must be <= duration = {duration:g} s")
+    for key in ("r_step_t", "sigma_t", "zoom"):
+        if getattr(doc, key) > duration:
+            _refuse((key,), getattr(doc, key), f"must be <= duration = {duration:g} s")
+    base_axis = default_axes("velocity")[0]
+    T = 1.0 / doc.rate
+    for key, field in (("gammas", "Gamma"), ("cutoffs", "omega_c")):
+        for i, v in enumerate(getattr(doc, key)):
+            with at((key, i), {field: ()}):
+                pack_l1_axis(dataclasses.replace(base_axis, **{field: v}), T)
+    with at(("rate",), {"Gamma": (), "m": ()}):
+        pack_l1_axis(base_axis, T)
+
+
+def _check_ilc(doc: ILC, raw: dict, base: Path | None, scenarios: dict) -> None:
+    from lab.model.airframe import load_airframe
+    from lab.model.pendulum import SuspendedPayload
+
+    with at(("ilc",)):
+        params = ILCParams(**doc.ilc.model_dump())
+    tr = doc.trajectory
+    n = tr.duration / params.Ts
+    if n > limits.ILC_SAMPLES_MAX:
+        _refuse(("ilc", "Ts"), params.Ts, f"trajectory.duration / Ts = {n:.4g} samples; at most "
+                f"{limits.ILC_SAMPLES_MAX} fit (the lifted models are N x N per axis)")  # fmt: skip
+    if params.lead_in >= tr.duration:
+        _refuse(
+            ("ilc", "lead_in"), params.lead_in, f"must be < trajectory.duration = {tr.duration:g} s"
+        )
+    with at(("pendulum",), {"leg": "leg", "attach_B": "leg"}):
+        leg = load_airframe().leg(doc.pendulum.leg)
+        SuspendedPayload(doc.pendulum.mass, doc.pendulum.length, leg, swing=doc.pendulum.swing_max)
+    for it, sets, key in ((doc.iterations, doc.sets, "iterations"),
+                          (doc.quick_iterations, doc.quick_sets, "quick_iterations")):  # fmt: skip
+        flights = 2 * (it + 2 * sets * it)
+        _budget((key,), it, flights * (tr.settle + tr.duration))
+
+
+def _axis_values(loc: Loc, spec: list[float], count_max: int) -> np.ndarray:
+    start, stop, step = spec
+    if step <= 0 or stop <= start:
+        _refuse(loc, spec, "must be [start, stop, step] with step > 0 and stop > start")
+    if start <= 0:
+        _refuse(loc, spec, "the values must be > 0 (start > 0)")
+    n = math.ceil((stop - start) / step)
+    if n > count_max:
+        _refuse(loc, spec, f"{n} values; at most {count_max} per axis fit (each is a flight)")
+    return arange(spec)
+
+
+def _check_tuning_contour(
+    doc: TuningContour, raw: dict, base: Path | None, scenarios: dict
+) -> None:
+    from lab.control.architectures import L1Config, default_axes
+
+    w = _axis_values(("grid", "omega_c"), doc.grid.omega_c, limits.GRID_AXIS_MAX)
+    m = _axis_values(("grid", "pole"), doc.grid.pole, limits.GRID_AXIS_MAX)
+    if len(w) * len(m) > limits.GRID_POINTS_MAX:
+        _refuse(("grid",), "[grid]", f"{len(w)} x {len(m)} = {len(w) * len(m)} flights; at most "
+                f"{limits.GRID_POINTS_MAX} fit")  # fmt: skip
+    beyond = 0
+    lines = [(("grid", "pole"), m, w)]
+    if doc.beyond is not None:
+        bw = _axis_values(("beyond", "omega_c"), doc.beyond.omega_c, limits.GRID_AXIS_MAX)
+        beyond = 2 * len(bw)
+        lines.append((("beyond", "pole"), [doc.beyond.pole], bw))
+    T = 1.0 / scenarios["scenario"].rates.outer
+    axes = default_axes("velocity")
+    for loc, poles, cutoffs in lines:
+        for pole in (min(poles), max(poles)):
+            for wc in (min(cutoffs), max(cutoffs)):
+                xy = dataclasses.replace(axes[0], omega_c=float(wc), m=float(pole))
+                with at(loc, {"m": (), "Gamma": (), "omega_c": ()}):
+                    L1Config("velocity", (xy, xy, axes[2])).pack(T)
+    flown = (len(w) * len(m) + beyond) * doc.scenario.duration
+    _budget(("grid",), "[grid]", flown, beyond * doc.scenario.duration)
+
+
+def _check_tuning_guideline(
+    doc: TuningGuideline, raw: dict, base: Path | None, scenarios: dict
+) -> None:
+    from lab.analysis.l1_closed_loop import tuning_from_zeta_omega
+
+    lo, hi = doc.condition_range
+    if not 0 < lo < hi:
+        _refuse(
+            ("condition_range",),
+            doc.condition_range,
+            "must be [lowest, highest] with 0 < lowest < highest",
+        )
+    for i, d in enumerate(doc.designs):
+        try:
+            tuning_from_zeta_omega(d.zeta, d.omega_0)
+        except ValueError as exc:
+            _refuse(("designs", i), [d.zeta, d.omega_0], str(exc))
+    n = len(doc.cutoffs) + len(doc.onset_cutoffs)
+    kept = n * doc.scenario.duration
+    _budget(("cutoffs",), doc.cutoffs, kept, kept)
+
+
+_CHECKS = {
+    "compare": _check_compare, "model": _check_model, "load-limits": _check_load_limits,
+    "observability": _check_observability, "l1-basics": _check_l1_basics, "ilc": _check_ilc,
+    "tuning-contour": _check_tuning_contour, "tuning-guideline": _check_tuning_guideline,
+}  # fmt: skip

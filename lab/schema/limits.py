@@ -1,0 +1,90 @@
+"""Bounds on the work one input can ask for, with what the largest allowed run costs.
+
+Each bound is chosen so that the largest run it allows fits the lab's reference machine
+(24 GiB, two cores) and ends within minutes; each comment says what a run at the bound
+measured (``scripts/measure-limits`` repeats the measurements) or how its cost is computed.
+A message that refuses a value states the bound.
+"""
+
+from __future__ import annotations
+
+from lab.sim.scenario import MAX_DURATION
+
+#: longest flight [s] (lab.sim.scenario): an hour at 1 kHz, velocity L1: 10.8 s, peak
+#: 0.86 GB; its record (200 Hz) is 0.34 GB, written as CSV in 68 s (2.5 GB peak, 0.76 GB
+#: file) and as JSON with --series in 114 s (6.5 GB peak, 1.0 GB file)
+DURATION_MAX = MAX_DURATION
+
+#: integration steps of one flight (duration x rates.dynamics): the hour at 1 kHz above
+STEPS_MAX = 3_600_000
+#: fastest integration [Hz]: 6 minutes at 10 kHz (the same steps): 3.7 s, peak 1.2 GB
+DYNAMICS_MAX = 10_000.0
+#: logged samples of one flight (duration x rates.log): the hour at 200 Hz above
+LOG_SAMPLES_MAX = 720_000
+#: slowest loop, sensor or log [Hz]: a controller slower than this cannot fly a quadrotor
+RATE_MIN = 1.0
+
+#: longest sensor latency [s], as the command link's (lab.control.onboard): a buffer of
+#: latency x rate samples of 12 numbers, 100 samples at 200 Hz
+LATENCY_MAX = 0.5
+
+#: timed events of one flight: each payload event is a phase of the truth, packed once
+EVENTS_MAX = 100
+#: points of a reference (steps, waypoints, path): a waypoint reference is sampled point
+#: by point over the whole flight, 200 points over an hour at 1 kHz: 21 s
+POINTS_MAX = 200
+
+#: largest push [N] per axis, about 25 times the AR.Drone's weight: any push this strong
+#: already throws the vehicle out of the flight volume within its first 0.1 s
+PUSH_FORCE_MAX = 100.0
+#: largest push torque [N m] per axis
+PUSH_TORQUE_MAX = 10.0
+
+#: strongest gravity [m/s^2] (Jupiter's is 24.8)
+GRAVITY_MAX = 30.0
+
+# ------------------------------------------------------------------- lessons
+#: flight time one lesson run may fly [s]: 50 hours; at 10.8 s per flight-hour on one
+#: core (the measurement above) that is 4.5 minutes on two
+LESSON_FLIGHT_MAX = 180_000.0
+#: flight time a lesson run keeps in memory and writes as CSV [s]: 4 hours, 1.4 GB of
+#: records and 4.5 minutes of CSV writing (68 s per hour)
+LESSON_RECORDED_MAX = 14_400.0
+
+#: controllers a compare lesson flies side by side
+VARIANTS_MAX = 8
+#: [[sensitivity]] items of a compare lesson (each flies every variant again)
+SENSITIVITY_MAX = 4
+#: rows of the model lesson's trim table, payloads of the load-limit lesson, designs
+ROWS_MAX = 20
+
+#: grid points per axis of a load-limit map: 401 x 401 by bisection, 16 s per map
+#: (measured 2.6 s at 161, 10.5 s at 321, 0.17 GB), two maps
+LOAD_MAP_POINTS_MAX = 401
+
+#: random points of the observability lesson: 0.32 s each (measured), 64 s at the bound
+OBSERVABILITY_POINTS_MAX = 200
+#: cases of the observability lesson (0.003-0.3 s each)
+OBSERVABILITY_CASES_MAX = 30
+
+#: the l1-basics lesson: steps of one run (duration x rate) and values per sweep; each
+#: value flies twice (clean and noisy), the default once more: 33 runs of 120 000 steps
+L1_BASICS_STEPS_MAX = 120_000
+L1_BASICS_SWEEP_MAX = 8
+L1_BASICS_RATE_MAX = 1_000.0
+
+#: ILC iterations and sets; an ILC run flies 2 x (iterations + 2 x sets x iterations)
+#: flights of settle + duration seconds, within LESSON_FLIGHT_MAX
+ILC_ITERATIONS_MAX = 30
+ILC_SETS_MAX = 10
+#: samples of the ILC grid (trajectory duration / Ts): the lifted models are N x N per
+#: axis; at 1000 building one framework's took 19 s and 0.37 GB (measured; 79 s at 2000)
+ILC_SAMPLES_MAX = 1_000
+
+#: grid points per axis of the tuning contour, and in all (each a flight)
+GRID_AXIS_MAX = 50
+GRID_POINTS_MAX = 400
+
+#: cutoffs the tuning-guideline lesson flies, and points of its condition scan
+GUIDELINE_CUTOFFS_MAX = 20
+CONDITION_POINTS_MAX = 500
