@@ -5,6 +5,7 @@ The cases here are the table in ``docs/bad-input.md``; a test keeps the two in s
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -74,6 +75,48 @@ baseline = 0.233
 def broken_lesson(old: str, new: str):
     """Parse :data:`LESSON` with ``old`` replaced by ``new``."""
     return lambda: parse_lesson(LESSON.replace(old, new), "l.md")
+
+
+def sc(text: str):
+    """Read the scenario file ``text`` (as ``f.toml``)."""
+    return lambda: scenario_from_text(text, "f.toml")
+
+
+def lesson_text(front: str):
+    """Parse a lesson whose front matter is ``front``."""
+    return lambda: parse_lesson(f"+++\n{front}+++\n# L\n", "l.md")
+
+
+def fifo_scenario() -> None:
+    import tempfile
+
+    path = Path(tempfile.mkdtemp()) / "x.toml"
+    os.mkfifo(path)
+    load_scenario(path)
+
+
+def cli_options(command: str, **given: str):
+    from lab.schema.cli import options
+
+    return lambda: options(command, given)
+
+
+def fly(text: str):
+    """Read and fly the scenario file ``text``."""
+
+    def run() -> None:
+        from lab.sim.flight import simulate
+
+        simulate(scenario_from_text(text, "f.toml"))
+
+    return run
+
+
+L1 = 'duration = 2.0\ncontroller = "l1_velocity"\n[l1]\n'
+TC = 'name = "t"\ntitle = "T"\nexperiment = "tuning-contour"\n[scenario]\nduration = 2.0\n'
+L1B = 'name = "b"\ntitle = "B"\nexperiment = "l1-basics"\nduration = 8.0\n'
+ILC = 'name = "i"\ntitle = "I"\nexperiment = "ilc"\n'
+DEEP = "duration = 1.0\nx = " + "{a = " * 1000 + "1" + "}" * 1000 + "\n"
 
 
 def mp(**kw):
@@ -306,6 +349,217 @@ CASES = {
         "front matter",
         "'+++'",
     ),
+    "l1-gain-a-text": (sc(L1 + 'K = "abc"\n'), "l1.K", "line 4: l1.K = 'abc': must be a number"),
+    "l1-gain-a-table": (sc(L1 + "K = {a = 1}\n"), "l1.K", "must be a number"),
+    "l1-gain-a-boolean": (sc(L1 + "K = true\n"), "l1.K", "l1.K = True: must be a number"),
+    "event-type-a-list": (
+        sc("duration = 2.0\n[[events]]\ntype = [1]\nt = 1.0\n"),
+        "events[0].type",
+        "unknown type; choose 'attach'",
+    ),
+    "event-type-a-table": (
+        sc("duration = 2.0\n[[events]]\ntype = {}\nt = 1.0\n"),
+        "events[0].type",
+        "unknown type",
+    ),
+    "predictor-pole-too-small": (
+        sc(L1 + "m = 1e-300\n"),
+        "l1.m",
+        "too small for the L1 loop rate 70 Hz",
+    ),
+    "predictor-pole-too-small-piecewise": (
+        sc(L1 + 'm = 1e-300\nlaw = "piecewise"\n'),
+        "l1.m",
+        "too small for the L1 loop rate",
+    ),
+    "inertia-a-boolean": (
+        sc("duration = 2.0\n[vehicle]\nJ_cg = [true, 3e-3, 5e-3]\n"),
+        "vehicle.J_cg[0]",
+        "must be a number in kg m^2",
+    ),
+    "inertia-nan-entry": (
+        sc("duration = 2.0\n[vehicle]\nJ = [[nan, 0, 0], [0, 3e-3, 0], [0, 0, 5e-3]]\n"),
+        "vehicle.J[0][0]",
+        "vehicle.J[0][0] = nan: must be finite",
+    ),
+    "volume-negative": (
+        sc("duration = 2.0\n[volume]\nxy_max = -1.0\n"),
+        "volume.xy_max",
+        "must be > 0 m",
+    ),
+    "tilt-cosine-above-one": (
+        sc("duration = 2.0\n[onboard]\nmin_tilt_cos = 5\n"),
+        "onboard.min_tilt_cos",
+        "must be <= 1 (a cosine)",
+    ),
+    "push-too-strong": (
+        sc("duration = 2.0\n[[events]]\ntype = 'push'\nt = 0.5\nforce = [1e300, 0, 0]\n"),
+        "events[0].force[0]",
+        "must be <= 100 N",
+    ),
+    "latency-too-long": (
+        sc("duration = 2.0\n[sensor]\nlatency = 5e6\n"),
+        "sensor.latency",
+        "must be <= 0.5 s",
+    ),
+    "dynamics-rate-too-high": (
+        sc("duration = 2.0\n[rates]\ndynamics = 1e7\n"),
+        "rates.dynamics",
+        "must be <= 10000 Hz",
+    ),
+    "flight-too-many-steps": (
+        sc("duration = 3600.0\n[rates]\ndynamics = 2000\n"),
+        "duration",
+        "integration steps; at most 3.6e+06",
+    ),
+    "outer-rate-too-low": (
+        sc("duration = 2.0\n[rates]\nouter = 0.001\n"),
+        "rates.outer",
+        "must be >= 1 Hz",
+    ),
+    "gravity-too-strong": (
+        sc("duration = 2.0\ngravity = 1000.0\n"),
+        "gravity",
+        "must be <= 30 m/s^2",
+    ),
+    "gravity-zero-hover": (
+        fly("duration = 2.0\ngravity = 0.0\n"),
+        "gravity",
+        "at gravity = 0 m/s^2",
+    ),
+    "mass-too-small-to-hover": (
+        fly("duration = 2.0\n[vehicle]\nmass = 1e-6\n"),
+        "mass",
+        "the mass 1e-06 kg is too small",
+    ),
+    "text-control-character": (
+        sc('name = "a\\u001b[31mb"\nduration = 2.0\n'),
+        "name",
+        "contains the control character '\\x1b'",
+    ),
+    "file-nested-too-deep": (sc(DEEP), "file", "nest too deeply"),
+    "file-a-fifo": (fifo_scenario, "file", "is a FIFO (named pipe), not a regular file"),
+    "airframe-file-not-toml": (
+        lambda: load_airframe(_airframe_file("[mass]", "[mass] = =")),
+        "file",
+        "not valid TOML",
+    ),
+    "airframe-leg-not-a-point": (
+        lambda: load_airframe(_airframe_file("[legs]", '[legs]\ncolour = "red"')),
+        "legs.colour",
+        "must be a list of 3 numbers",
+    ),
+    "airframe-text-for-a-number": (
+        lambda: load_airframe(_airframe_file("k_f = 1.2e-7", 'k_f = "1.2e-7"')),
+        "rotor.k_f",
+        "must be a number in N/rpm^2",
+    ),
+    "plugin-controller-malformed": (
+        sc('duration = 2.0\ncontroller = "ctl.txt:Ctl"\n'),
+        "controller",
+        "'path/to/file.py:ClassName'",
+    ),
+    "plugin-controller-not-loadable": (
+        fly('duration = 2.0\ncontroller = "my/ctl.py:Ctl"\n'),
+        "controller",
+        "a plug-in controller cannot be loaded",
+    ),
+    "lesson-thesis-a-number": (
+        lesson_text(
+            'name = "m"\ntitle = "M"\nexperiment = "compare"\nthesis = 5\n'
+            "[scenario]\nduration = 2.0\n"
+        ),
+        "thesis",
+        "thesis = 5: must be a table",
+    ),
+    "lesson-sensitivity-a-number": (
+        broken_lesson("[scenario]", "sensitivity = 5\n[scenario]"),
+        "sensitivity",
+        "must be a list of [[sensitivity]] tables",
+    ),
+    "lesson-scenario-a-number": (
+        broken_lesson("[scenario]\nduration = 22.0", "scenario = 5"),
+        "scenario",
+        "must be a table",
+    ),
+    "lesson-window-past-the-flight": (
+        broken_lesson("[2.0, 22.0]", "[5.0, 30.0]"),
+        "window",
+        "ends after the flight: scenario.duration = 22 s",
+    ),
+    "lesson-name-a-path": (
+        broken_lesson('name = "mine"', 'name = "../x"'),
+        "name",
+        "lower-case letters",
+    ),
+    "lesson-too-much-flight": (
+        lesson_text(
+            'name = "m"\ntitle = "M"\nexperiment = "compare"\n'
+            'variants = ["baseline", "l1_velocity", "l1_position", "l1_attitude", '
+            '"velocity_tracking"]\n'
+            "[scenario]\nduration = 3600.0\n"
+        ),
+        "variants",
+        "hours of flight records; at most 4 hours",
+    ),
+    "grid-not-numbers": (
+        lesson_text(TC + '[grid]\nomega_c = ["a", "b", "c"]\n'),
+        "grid.omega_c[0]",
+        "must be a number",
+    ),
+    "grid-step-zero": (
+        lesson_text(TC + "[grid]\nomega_c = [1.0, 2.0, 0.0]\n"),
+        "grid.omega_c",
+        "step > 0",
+    ),
+    "grid-too-fine": (
+        lesson_text(TC + "[grid]\nomega_c = [1.0, 2.0, 1e-6]\n"),
+        "grid.omega_c",
+        "at most 50 per axis",
+    ),
+    "l1-basics-rate-zero": (lesson_text(L1B + "rate = 0\n"), "rate", "must be > 0 Hz"),
+    "l1-basics-rate-a-text": (
+        lesson_text(L1B + 'rate = "fast"\n'),
+        "rate",
+        "must be a number in Hz",
+    ),
+    "l1-basics-gamma-too-large-for-rate": (
+        lesson_text(L1B + "gammas = [1e6]\n"),
+        "gammas[0]",
+        "too large for the L1 loop rate 70 Hz",
+    ),
+    "ilc-unknown-parameter": (
+        lesson_text(ILC + "[ilc]\nTss = 0.05\n"),
+        "ilc.Tss",
+        "unknown key; allowed here: Ts",
+    ),
+    "ilc-too-many-iterations": (
+        lesson_text(ILC + "iterations = 1000000\n"),
+        "iterations",
+        "must be <= 30",
+    ),
+    "load-map-too-fine": (
+        lesson_text('name = "l"\ntitle = "L"\nexperiment = "load-limits"\nn_points = 200001\n'),
+        "n_points",
+        "must be <= 401",
+    ),
+    "bench-repeats-zero": (cli_options("bench", repeats="0"), "--repeats", "must be >= 1"),
+    "bench-repeats-negative": (cli_options("bench", repeats="-3"), "--repeats", "must be >= 1"),
+    "serve-host-absent": (
+        cli_options("serve", host="10.254.254.254"),
+        "--host",
+        "this machine cannot listen on it",
+    ),
+    "output-a-device": (
+        cli_options("run", target="hover-step", json="/dev/full"),
+        "--json",
+        "is a character device, not a regular file",
+    ),
+    "output-folder-unwritable": (
+        cli_options("run", target="hover-step", csv="/proc/x.csv"),
+        "--csv",
+        "cannot write in this folder",
+    ),
 }
 
 
@@ -318,6 +572,7 @@ def test_bad_input_is_refused_with_name_and_reason(case):
     text = str(err)
     assert name == err.name or name in text, (case, text)
     assert words in text, (case, text)
+    assert "\n" not in text, (case, "not one line", text)
 
 
 def test_docs_table_lists_every_case():
