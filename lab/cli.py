@@ -13,7 +13,8 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -21,7 +22,7 @@ from rich.console import Console
 from rich.table import Table
 from threadpoolctl import threadpool_limits
 
-from lab.model.errors import ParameterError
+from lab.model.errors import InputFileError, ParameterError
 from lab.output import Outputs, check_folder, json_text, replace_folder
 from lab.text import terminal
 
@@ -36,6 +37,18 @@ def _checked(args: argparse.Namespace) -> Any:
 
     given = {k: v for k, v in vars(args).items() if k not in ("func", "command")}
     return options(args.command, given)
+
+
+@contextmanager
+def _in_file(path: str) -> Iterator[None]:
+    """A refusal of the core while flying what a file describes (a vehicle that cannot
+    hover, a controller that cannot be loaded) names that file too."""
+    try:
+        yield
+    except ParameterError as exc:
+        if isinstance(exc, InputFileError) or str(exc).startswith(path):
+            raise  # it names its file already
+        raise InputFileError(path, exc.name, exc.value, exc.reason) from None
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -73,7 +86,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 option, opts.target, "applies to lessons; a scenario writes --json PATH, --csv PATH"
             )
     scenario = load_scenario(opts.target)
-    result = simulate(scenario, check_hover=scenario.controller != "motors")
+    with _in_file(opts.target):
+        result = simulate(scenario, check_hover=scenario.controller != "motors")
     summary = result.summary()
     title = f"{scenario.name}: {scenario.description}".rstrip(": ")
     table = Table(title=terminal(title), show_header=False)
@@ -110,7 +124,8 @@ def _run_lesson(opts: Any) -> int:
     lesson = load_lesson(opts.target)
     # the lesson's name is checked (letters, digits, '-'): it cannot point out of out/
     out = check_folder("--out", Path(opts.out) if opts.out else Path("out") / lesson.name)
-    result = run_lesson(lesson, quick=opts.quick)
+    with _in_file(str(lesson.path or opts.target)):
+        result = run_lesson(lesson, quick=opts.quick)
     console.print(f"[bold]{terminal(result.title)}[/]" + (" (quick run)" if result.quick else ""))
     print_result(result, console)
     # the folder's results appear as a whole, or the previous ones stay (Ctrl-C, SIGTERM)

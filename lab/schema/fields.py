@@ -16,6 +16,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field
 from pydantic_core import PydanticCustomError
 
 from lab.model.errors import ParameterError
+from lab.schema import limits
 from lab.schema.problems import Doc
 
 #: every table of every file: strict types, unknown keys refused
@@ -131,8 +132,10 @@ def _matrix_or_moments(v: object) -> str:
 Inertia = one_of(
     _matrix_or_moments,
     Doc(unit="kg m^2", expects="3 principal moments [Ixx, Iyy, Izz] or a 3x3 matrix in kg m^2"),
-    moments=vector(3, "kg m^2"),
-    matrix=Annotated[list[vector(3, "kg m^2")], Field(min_length=3, max_length=3)],  # type: ignore[misc]
+    moments=vector(3, "kg m^2", le_abs=limits.INERTIA_MAX),
+    matrix=Annotated[
+        list[vector(3, "kg m^2", le_abs=limits.INERTIA_MAX)], Field(min_length=3, max_length=3)
+    ],  # type: ignore[misc]
 )
 
 
@@ -145,7 +148,7 @@ LegOrPoint = one_of(
     _leg_or_point,
     Doc(unit="m", expects="a leg name of the airframe or [x, y, z] in m (body frame)"),
     leg=Annotated[str, Field(min_length=1, max_length=100)],
-    point=vector(3, "m"),
+    point=vector(3, "m", le_abs=limits.BODY_MAX),
 )
 
 

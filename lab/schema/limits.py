@@ -40,6 +40,19 @@ PUSH_FORCE_MAX = 100.0
 #: largest push torque [N m] per axis
 PUSH_TORQUE_MAX = 10.0
 
+#: farthest position [m], inertial frame: flight volumes are tens of metres; the figures of
+#: a lesson cannot draw axes out to 1e308 m (matplotlib's ticks fail)
+POSITION_MAX = 10_000.0
+#: farthest point on the vehicle [m], body frame (a CG offset, a payload, a leg)
+BODY_MAX = 10.0
+#: heaviest vehicle or payload [kg], largest inertia entry [kg m^2]
+MASS_MAX = 1_000.0
+INERTIA_MAX = 1_000.0
+#: fastest initial speed [m/s] and rotation [rad/s], widest initial angle [rad]
+SPEED_MAX = 1_000.0
+SPIN_MAX = 1_000.0
+ANGLE_MAX = 100.0
+
 #: strongest gravity [m/s^2] (Jupiter's is 24.8)
 GRAVITY_MAX = 30.0
 

@@ -45,8 +45,10 @@ from lab.sim.scenario import FlightVolume, InitialState, Rates, Scenario
 from lab.sim.sensors import SensorParams
 
 Seconds = num("s", ge=0.0)
-Angle = num("rad")
-Position = vector(3, "m")
+Angle = num("rad", ge=-limits.ANGLE_MAX, le=limits.ANGLE_MAX)
+Position = vector(3, "m", le_abs=limits.POSITION_MAX)
+BodyPoint = vector(3, "m", le_abs=limits.BODY_MAX)
+Mass = num("kg", gt=0.0, le=limits.MASS_MAX)
 
 _HZ = Key("Hz", ge=limits.RATE_MIN, why=f"the slowest loop the lab flies is {limits.RATE_MIN:g} Hz")
 
@@ -71,10 +73,10 @@ Sensor_ = table_of(
     "SensorTable",
     {
         "rate": _HZ,
-        "noise_position": Key("m", ge=0.0),
-        "noise_attitude": Key("rad", ge=0.0),
-        "noise_velocity": Key("m/s", ge=0.0),
-        "noise_rate": Key("rad/s", ge=0.0),
+        "noise_position": Key("m", ge=0.0, le=10.0),
+        "noise_attitude": Key("rad", ge=0.0, le=math.pi),
+        "noise_velocity": Key("m/s", ge=0.0, le=100.0),
+        "noise_rate": Key("rad/s", ge=0.0, le=100.0),
         "latency": Key(
             "s",
             ge=0.0,
@@ -88,11 +90,11 @@ Volume_ = table_of(
     FlightVolume,
     "VolumeTable",
     {
-        "ground_z": Key("m"),
-        "xy_max": Key("m", gt=0.0),
-        "z_max": Key("m"),
-        "speed_max": Key("m/s", gt=0.0),
-        "rate_max": Key("rad/s", gt=0.0),
+        "ground_z": Key("m", ge=-limits.POSITION_MAX, le=limits.POSITION_MAX),
+        "xy_max": Key("m", gt=0.0, le=limits.POSITION_MAX),
+        "z_max": Key("m", ge=-limits.POSITION_MAX, le=limits.POSITION_MAX),
+        "speed_max": Key("m/s", gt=0.0, le=limits.SPEED_MAX),
+        "rate_max": Key("rad/s", gt=0.0, le=limits.SPIN_MAX),
         "pitch_max": Key(
             "rad", gt=0.0, lt=math.pi / 2, why="the Euler angles' singularity is at pi/2"
         ),
@@ -137,11 +139,9 @@ Baseline_ = table_of(
 class Mass_(Table):
     """Mass properties: the mass, the CG offset and the inertia (about the CG or O_B)."""
 
-    mass: Annotated[
-        num("kg", gt=0.0), Field(description="mass (default: the airframe's nominal)")
-    ] = None  # type: ignore[assignment]
+    mass: Annotated[Mass, Field(description="mass (default: the airframe's nominal)")] = None  # type: ignore[assignment]
     r_off: Annotated[
-        Position, Field(description="CG offset from the geometric centre O_B, body frame")
+        BodyPoint, Field(description="CG offset from the geometric centre O_B, body frame")
     ] = None  # type: ignore[assignment]
     J_cg: Annotated[Inertia, Field(description="inertia about the CG")] = None  # type: ignore[assignment]
     J: Annotated[Inertia, Field(description="or the inertia about the geometric centre O_B")] = None  # type: ignore[assignment]
@@ -245,10 +245,11 @@ class Attach_(Table):
     type: Literal["attach"]
     t: EventTime
     name: PayloadName = None  # type: ignore[assignment]
-    mass: Annotated[num("kg", gt=0.0), Field(description="payload mass")]
+    mass: Annotated[Mass, Field(description="payload mass")]
     position: Annotated[LegOrPoint, Field(description="where its CG sits")]
     size: Annotated[
-        vector(3, "m", ge=0.0), Field(description="box edges; zeros = a point mass")
+        vector(3, "m", ge=0.0, le_abs=limits.BODY_MAX),
+        Field(description="box edges; zeros = a point mass"),
     ] = [0.0, 0.0, 0.0]
 
 
@@ -286,7 +287,7 @@ class Hang_(Table):
     type: Literal["hang"]
     t: EventTime
     name: PayloadName = None  # type: ignore[assignment]
-    mass: Annotated[num("kg", gt=0.0), Field(description="bob mass")]
+    mass: Annotated[Mass, Field(description="bob mass")]
     length: Annotated[num("m", gt=0.0, le=10.0), Field(description="string length")]
     position: Annotated[LegOrPoint, Field(description="attachment point")]
     swing: Annotated[Angle, Field(description="initial swing from the vertical")] = 0.0
@@ -306,13 +307,15 @@ class Initial_(Table):
     position: Annotated[
         Position, Field(description="position (default: the reference's start)")
     ] = None  # type: ignore[assignment]
-    euler: Annotated[vector(3, "rad"), Field(description="(phi, theta, psi)")] = [0.0, 0.0, 0.0]
-    velocity_B: Annotated[vector(3, "m/s"), Field(description="velocity, body frame")] = [
-        0.0,
-        0.0,
-        0.0,
-    ]
-    omega_B: Annotated[vector(3, "rad/s"), Field(description="body rates")] = [0.0, 0.0, 0.0]
+    euler: Annotated[
+        vector(3, "rad", le_abs=limits.ANGLE_MAX), Field(description="(phi, theta, psi)")
+    ] = [0.0, 0.0, 0.0]
+    velocity_B: Annotated[
+        vector(3, "m/s", le_abs=limits.SPEED_MAX), Field(description="velocity, body frame")
+    ] = [0.0, 0.0, 0.0]
+    omega_B: Annotated[
+        vector(3, "rad/s", le_abs=limits.SPIN_MAX), Field(description="body rates")
+    ] = [0.0, 0.0, 0.0]
 
 
 def _l1_key(unit: str, desc: str, **bounds: float) -> Any:
