@@ -31,10 +31,21 @@ def terminal(text: object) -> str:
     return escape(visible(text))
 
 
-_MARKDOWN = re.compile(r"([\\`*_{}\[\]()#+\-.!|<>~])")
+#: characters that start Markdown or HTML anywhere in a line, and those that start it at the
+#: beginning of a line after a line break (a heading, a quote, a list item; the text itself
+#: is placed inside a line: a table cell, a list item, bold)
+_INLINE = re.compile(r"([\\`*_\[\]<>|~])")
+_LEADING = re.compile(r"(?<=\n)([ \t]*)([#>+-]|\d+(?=\.))")
 
 
 def markdown(text: object) -> str:
-    """``text`` for a Markdown view: control characters visible, every Markdown or HTML
-    character escaped, so it shows as written (line breaks kept)."""
-    return _MARKDOWN.sub(r"\\\1", visible(text))
+    """``text`` for a Markdown view: control characters visible, the characters that would
+    start markup (emphasis, links, code, tables, HTML tags; headings and lists at a line's
+    start) escaped, so it shows as written."""
+    escaped = _INLINE.sub(r"\\\1", visible(text))
+
+    def lead(m: re.Match[str]) -> str:  # "\#", "\-", or "12\." (a digit cannot be escaped)
+        mark = m.group(2)
+        return m.group(1) + (mark + "\\" if mark[0].isdigit() else "\\" + mark)
+
+    return _LEADING.sub(lead, escaped)

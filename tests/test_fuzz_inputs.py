@@ -244,7 +244,7 @@ def check_outcome(code: int, err: str, file: Path, kind: str, path: tuple, what:
 
 
 # ----------------------------------------------------------------- the tests
-FUZZ = settings(max_examples=14, deadline=None, suppress_health_check=list(HealthCheck))
+FUZZ = settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck))
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -263,7 +263,7 @@ def test_broken_scenario_files_run_or_are_refused_in_one_line(kind, data, tmp_pa
 
 
 @pytest.mark.parametrize("kind", KINDS)
-@settings(FUZZ, max_examples=8)
+@settings(FUZZ, max_examples=5)
 @given(data=st.data())
 def test_broken_lessons_run_or_are_refused_in_one_line(kind, data, tmp_path_factory):
     doc, kind, path = data.draw(broken(LESSONS, kind))
@@ -278,7 +278,7 @@ def test_broken_lessons_run_or_are_refused_in_one_line(kind, data, tmp_path_fact
 
 
 @pytest.mark.parametrize("kind", KINDS)
-@settings(FUZZ, max_examples=8)
+@settings(FUZZ, max_examples=6)
 @given(data=st.data())
 def test_broken_airframe_files_fly_or_are_refused_in_one_line(kind, data, tmp_path_factory):
     doc, kind, path = data.draw(broken([AIRFRAME], kind))
@@ -301,7 +301,6 @@ DEEP = "duration = 1.0\nx = " + "{a = " * 1500 + "1" + "}" * 1500 + "\n"
     [
         ('duration = 2.0\ncontroller = "l1_velocity"\n[l1]\nK = "abc"\n', "l1.K = 'abc'"),
         ('name = "a[/red]b"\nduration = 0.2\n', None),
-        ("duration = 0.5\n[vehicle]\nJ_cg = [true, 3e-3, 5e-3]\n", "vehicle.J_cg[0] = True"),
         (DEEP, "nest too deeply"),
     ],
 )

@@ -20,8 +20,9 @@ from lab.schema.problems import Doc, problems_from
 #: options come as text: "5" is five here (lax), but unknown options are refused
 OPTIONS = ConfigDict(strict=False, extra="forbid", frozen=True, populate_by_name=True)
 
-#: largest ``bench --repeats``: one repeat is one 20 s flight (7 ms) and, with --quick or
-#: not, the other figures are measured a fixed number of times; 1000 repeats add 7 s
+#: largest ``bench --repeats``: one repeat is one 20 s flight, 0.083 s measured
+#: (scripts/measure-limits, "bench-repeat"), and the other figures are measured a fixed
+#: number of times: 1000 repeats add 83 s
 REPEATS_MAX = 1000
 
 

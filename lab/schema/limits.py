@@ -10,14 +10,15 @@ from __future__ import annotations
 
 from lab.sim.scenario import MAX_DURATION
 
-#: longest flight [s] (lab.sim.scenario): an hour at 1 kHz, velocity L1: 10.8 s, peak
-#: 0.86 GB; its record (200 Hz) is 0.34 GB, written as CSV in 68 s (2.5 GB peak, 0.76 GB
-#: file) and as JSON with --series in 114 s (6.5 GB peak, 1.0 GB file)
+#: longest flight [s] (lab.sim.scenario). Measured (scripts/measure-limits, "hour-1khz"):
+#: an hour at 1 kHz, velocity L1, flies in 3.3 s (10.8 s with the other cores busy), peak
+#: 0.91 GB; its record (200 Hz) is 0.34 GB, written as CSV in 43 s (0.76 GB file), as JSON
+#: with --series in 114 s (6.5 GB peak, 1.0 GB file)
 DURATION_MAX = MAX_DURATION
 
 #: integration steps of one flight (duration x rates.dynamics): the hour at 1 kHz above
 STEPS_MAX = 3_600_000
-#: fastest integration [Hz]: 6 minutes at 10 kHz (the same steps): 3.7 s, peak 1.2 GB
+#: fastest integration [Hz]: 6 minutes at 10 kHz (the same steps): 1.9 s, peak 0.45 GB
 DYNAMICS_MAX = 10_000.0
 #: logged samples of one flight (duration x rates.log): the hour at 200 Hz above
 LOG_SAMPLES_MAX = 720_000
@@ -28,10 +29,11 @@ RATE_MIN = 1.0
 #: latency x rate samples of 12 numbers, 100 samples at 200 Hz
 LATENCY_MAX = 0.5
 
-#: timed events of one flight: each payload event is a phase of the truth, packed once
+#: timed events of one flight: each payload event is a phase of the truth, packed once;
+#: 100 pushes in an hour's flight: 4.9 s, 0.87 GB
 EVENTS_MAX = 100
 #: points of a reference (steps, waypoints, path): a waypoint reference is sampled point
-#: by point over the whole flight, 200 points over an hour at 1 kHz: 21 s
+#: by point over the whole flight; 200 points over an hour at 1 kHz fly in 25 s, 0.87 GB
 POINTS_MAX = 200
 
 #: largest push [N] per axis, about 25 times the AR.Drone's weight: any push this strong
@@ -57,11 +59,12 @@ ANGLE_MAX = 100.0
 GRAVITY_MAX = 30.0
 
 # ------------------------------------------------------------------- lessons
-#: flight time one lesson run may fly [s]: 50 hours; at 10.8 s per flight-hour on one
-#: core (the measurement above) that is 4.5 minutes on two
+#: flight time one lesson run may fly [s]: 50 hours. A sweep on two cores flew 1.76 s
+#: per flight-hour ("sweep-2-cores": 60 flights of 60 s): 1.5 minutes at the bound, 4.5
+#: with the cores shared (10.8 s per flight-hour on one busy core)
 LESSON_FLIGHT_MAX = 180_000.0
 #: flight time a lesson run keeps in memory and writes as CSV [s]: 4 hours, 1.4 GB of
-#: records and 4.5 minutes of CSV writing (68 s per hour)
+#: records (0.34 GB an hour) and 3 minutes of CSV writing (43 s an hour)
 LESSON_RECORDED_MAX = 14_400.0
 
 #: controllers a compare lesson flies side by side
@@ -71,17 +74,18 @@ SENSITIVITY_MAX = 4
 #: rows of the model lesson's trim table, payloads of the load-limit lesson, designs
 ROWS_MAX = 20
 
-#: grid points per axis of a load-limit map: 401 x 401 by bisection, 16 s per map
-#: (measured 2.6 s at 161, 10.5 s at 321, 0.17 GB), two maps
+#: grid points per axis of a load-limit map: 401 x 401 by bisection, 10.2 s and 0.22 GB
+#: per map ("load-map-401"), two maps
 LOAD_MAP_POINTS_MAX = 401
 
-#: random points of the observability lesson: 0.32 s each (measured), 64 s at the bound
+#: random points of the observability lesson: 0.32 s each (20 measured), 64 s at the bound
 OBSERVABILITY_POINTS_MAX = 200
 #: cases of the observability lesson (0.003-0.3 s each)
 OBSERVABILITY_CASES_MAX = 30
 
 #: the l1-basics lesson: steps of one run (duration x rate) and values per sweep; each
-#: value flies twice (clean and noisy), the default once more: 33 runs of 120 000 steps
+#: value flies twice (clean and noisy), the default once more: 33 runs of 120 000 steps,
+#: the whole lesson at the bounds (120 s at 1 kHz, 8 + 8 values) in 16 s, 0.81 GB
 L1_BASICS_STEPS_MAX = 120_000
 L1_BASICS_SWEEP_MAX = 8
 L1_BASICS_RATE_MAX = 1_000.0
@@ -91,13 +95,15 @@ L1_BASICS_RATE_MAX = 1_000.0
 ILC_ITERATIONS_MAX = 30
 ILC_SETS_MAX = 10
 #: samples of the ILC grid (trajectory duration / Ts): the lifted models are N x N per
-#: axis; at 1000 building one framework's took 19 s and 0.37 GB (measured; 79 s at 2000)
+#: axis; at 1000 building one framework's took 3.8 s and 0.36 GB ("ilc-lifted-1000"; 19 s
+#: with the cores busy, and 79 s at 2000)
 ILC_SAMPLES_MAX = 1_000
 
 #: grid points per axis of the tuning contour, and in all (each a flight)
 GRID_AXIS_MAX = 50
 GRID_POINTS_MAX = 400
 
-#: cutoffs the tuning-guideline lesson flies, and points of its condition scan
+#: cutoffs the tuning-guideline lesson flies (within LESSON_RECORDED_MAX), and points of
+#: its condition scan: 500 analyses in 4.7 s ("condition-scan-500")
 GUIDELINE_CUTOFFS_MAX = 20
 CONDITION_POINTS_MAX = 500

@@ -48,7 +48,6 @@ from lab.lessons.result import LessonResult, Replay, ReplayStep, Table, Track
 from lab.lessons.style import color, label, subplots
 from lab.model.airframe import load_airframe
 from lab.model.dynamics import G_EARTH
-from lab.model.errors import ParameterError
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.batch import run_jobs
 from lab.sim.events import Hang
@@ -84,21 +83,14 @@ class Protocol:
     Attributes:
         goal: the desired trajectory r*_2, on the iteration's clock.
         duration: length of the measured iteration [s].
-        settle: hover at the start point before the iteration's clock starts [s].
+        settle: hover at the start point before the iteration's clock starts [s], >= 0
+            (the lesson's schema checks it; :class:`~lab.sim.reference.Settled` refuses a
+            negative one).
     """
 
     goal: Path
     duration: float
     settle: float
-
-    def __post_init__(self) -> None:
-        s = self.settle
-        if isinstance(s, bool) or not isinstance(s, int | float):
-            raise ParameterError("trajectory.settle", s, "must be a number of seconds")
-        if not math.isfinite(s) or s < 0:
-            raise ParameterError(
-                "trajectory.settle", s, "the hover before each iteration must be >= 0 s"
-            )
 
 
 def protocol(config: Any) -> Protocol:
