@@ -29,10 +29,6 @@ class Table(BaseModel):
     model_config = STRICT
 
 
-Num = Annotated[float, Field(allow_inf_nan=False)]
-Whole = int
-
-
 def _plain_text(text: str) -> str:
     """Refuse control characters (terminal escapes, bells, NULs) in a file's text; line
     breaks and tabs are text."""

@@ -17,7 +17,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
+import annotated_types
 from pydantic import BaseModel, Tag, ValidationError
+from pydantic.fields import FieldInfo
 
 from lab.model.errors import NO_VALUE, InputFileError, ParameterError
 from lab.schema.files import line_of
@@ -106,12 +108,14 @@ class _Spot:
     doc: Doc
     tp: Any
     table: type[BaseModel] | None
+    fixed_length: bool = False
 
 
 def locate(model: Any, loc: Sequence[str | int]) -> _Spot:
     """Follow ``loc`` (a pydantic error's) through ``model`` (a model or an annotation)."""
     tp: Any = model
     doc, table, out = Doc(), None, []
+    last_meta: list[Any] = []
     for part in loc:
         tp, meta = unwrap(tp)
         doc = _last_doc(meta, doc)
@@ -131,8 +135,10 @@ def locate(model: Any, loc: Sequence[str | int]) -> _Spot:
                 tp = None
                 continue
             doc = _last_doc(field.metadata, Doc())
+            last_meta = list(field.metadata)
             tp = field.annotation
         elif get_origin(tp) in (list, tuple, dict):
+            last_meta = []
             args = get_args(tp)
             if get_origin(tp) is tuple and isinstance(part, int) and part < len(args):
                 tp = args[part]
@@ -142,7 +148,15 @@ def locate(model: Any, loc: Sequence[str | int]) -> _Spot:
             tp = None
     tp, meta = unwrap(tp)
     doc = _last_doc(meta, doc)
-    return _Spot(tuple(out), doc, tp, table)
+    return _Spot(tuple(out), doc, tp, table, _fixed(meta + last_meta))
+
+
+def _fixed(meta: list[Any]) -> bool:
+    """Whether the constraints say a list has one length only (a vector)."""
+    meta = [x for m in meta for x in ([m, *m.metadata] if isinstance(m, FieldInfo) else [m])]
+    lo = {m.min_length for m in meta if isinstance(m, annotated_types.MinLen)}
+    hi = {m.max_length for m in meta if isinstance(m, annotated_types.MaxLen)}
+    return bool(lo) and lo == hi
 
 
 def expects(tp: Any, doc: Doc) -> str:
@@ -189,9 +203,11 @@ _TYPE_ERRORS = {
 def _reason(err: dict[str, Any], spot: _Spot) -> str:
     kind, ctx, doc = err["type"], err.get("ctx") or {}, spot.doc
     if kind == "missing":
-        return "missing key" + (
-            f": {doc.missing}" if doc.missing else f" ({expects(spot.tp, doc)})"
-        )
+        if doc.missing:
+            return f"missing key: {doc.missing}"
+        if isinstance(spot.tp, type) and issubclass(spot.tp, BaseModel):
+            return f"missing table [{key_path(spot.loc)}]"
+        return f"missing key ({expects(spot.tp, doc)})"
     if kind == "extra_forbidden":
         hints = getattr(spot.table, "unknown_keys", {}) if spot.table is not None else {}
         if spot.loc and spot.loc[-1] in hints:
@@ -204,17 +220,13 @@ def _reason(err: dict[str, Any], spot: _Spot) -> str:
     if kind == "finite_number":
         return "must be finite (no nan or inf)"
     if kind in ("too_short", "too_long"):
-        lo, hi = ctx.get("min_length"), ctx.get("max_length")
-        what = doc.expects or "items"
-        if kind == "too_long" and hi is not None and lo != hi:
-            return (
-                f"at most {hi} {what}"
-                + (f" ({doc.why})" if doc.why else "")
-                + (f", not {ctx.get('actual_length')}")
-            )
-        if lo == hi or (kind == "too_short" and lo is not None):
-            n = lo if lo is not None else hi
-            return f"must be {expects(spot.tp, doc)}" if doc.expects else f"needs {n}+ {what}"
+        if spot.fixed_length:  # a vector: [x, y, z]
+            return f"must be {expects(spot.tp, doc)}"
+        n = ctx.get("actual_length")
+        why = f" ({doc.why})" if doc.why else ""
+        if kind == "too_short":
+            return f"needs at least {ctx.get('min_length')}, not {n}: {expects(spot.tp, doc)}"
+        return f"at most {ctx.get('max_length')} fit{why}, not {n}"
     if kind in _TYPE_ERRORS:
         return f"must be {expects(spot.tp, doc)}"
     if kind == "union_tag_invalid":

@@ -70,13 +70,26 @@ class _Progress:
         self.bar.close()
 
 
+#: pools open in this process; a process forked meanwhile is a pool worker
+_open_pools = 0
+
+
+def _worker_signals() -> None:
+    """Right after a pool worker is forked: Ctrl-C and SIGTERM are the parent's to handle
+    (it ends its workers), so the worker ignores Ctrl-C and dies quietly on SIGTERM, even
+    before its initializer runs."""
+    if _open_pools:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+os.register_at_fork(after_in_child=_worker_signals)
+
+
 def _worker_init(parent: int) -> None:
-    """In each worker process: one BLAS/OpenMP thread (see the module docstring); Ctrl-C
-    and SIGTERM are the parent's to handle (it ends its workers), and a worker whose parent
-    dies is ended by the kernel (Linux), so no worker outlives its run."""
+    """In each worker process: one BLAS/OpenMP thread (see the module docstring); a worker
+    whose parent dies is ended by the kernel (Linux), so no worker outlives its run."""
     threadpool_limits(1)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         import ctypes
 
@@ -96,12 +109,14 @@ def _load_compiled() -> None:
 def _pool(workers: int) -> Iterator[ProcessPoolExecutor]:
     """A pool of forked workers that inherit the compiled loop. If the block is left by an
     exception (Ctrl-C, SIGTERM, a failed job), the workers are ended at once, not waited for."""
+    global _open_pools
     pool = ProcessPoolExecutor(
         max_workers=workers,
         mp_context=mp.get_context("fork"),
         initializer=_worker_init,
         initargs=(os.getpid(),),
     )
+    _open_pools += 1
     try:
         yield pool
     except BaseException:
@@ -112,6 +127,8 @@ def _pool(workers: int) -> Iterator[ProcessPoolExecutor]:
         for p in processes:
             p.join(timeout=5)
         raise
+    finally:
+        _open_pools -= 1
     pool.shutdown(wait=True)
 
 
