@@ -105,15 +105,36 @@ def _models(tp: Any) -> list[Any] | None:
     return None
 
 
-def table(model: type[BaseModel], where: str = "") -> list[str]:
+#: tables documented on a page of their own: a row points there
+REFERENCES: dict[str, str] = {
+    "ScenarioFile": "a scenario file's keys: docs/scenario-file.md",
+    "OnboardTable": "the keys of a scenario's [onboard]: docs/scenario-file.md",
+    "SensorTable": "the keys of a scenario's [sensor]: docs/scenario-file.md",
+}
+#: of these, the ones a page documents where they sit at its top level
+_TOP_LEVEL = ("OnboardTable", "SensorTable")
+
+
+def table(model: type[BaseModel], where: str = "", skip: frozenset[str] = frozenset()) -> list[str]:
     """Markdown rows ``| key | takes | unit | default | range | meaning |`` of a model's
-    keys; sub-tables follow as their own rows (``[vehicle] mass``)."""
+    keys (but ``skip``); sub-tables follow as their own rows (``[vehicle] mass``)."""
     rows, later = [], []
     for name, field in model.model_fields.items():
         key = field.alias or name
+        if key in skip:
+            continue
         tp, meta = field.annotation, list(field.metadata)
         base, inner = unwrap(tp)
         doc = _doc(meta + inner)
+        if (
+            _is_model(base)
+            and base.__name__ in REFERENCES
+            and (where or base.__name__ not in _TOP_LEVEL)
+        ):
+            here = f"{where} [{key}]" if where else f"[{key}]"
+            cells = (here, REFERENCES[base.__name__], "-", _default(field), "", field.description)
+            rows.append("| " + " | ".join(_cell(c or "") for c in cells) + " |")
+            continue
         if _is_model(base) and base.model_fields:
             later.append((f"{where}[{key}]" if not where else f"{where[:-1]}.{key}]", base))
             continue
@@ -161,11 +182,16 @@ def table(model: type[BaseModel], where: str = "") -> list[str]:
 HEADER = ["| key | takes | unit | default | range | meaning |", "|---|---|---|---|---|---|"]
 
 
-def markdown_table(model: type[BaseModel], where: str = "") -> str:
-    return "\n".join(HEADER + table(model, where))
+def markdown_table(model: type[BaseModel], skip: frozenset[str] = frozenset()) -> str:
+    return "\n".join(HEADER + table(model, skip=skip))
 
 
-def _page(title: str, intro: str, sections: list[tuple[str, type[BaseModel]]]) -> str:
+def _page(
+    title: str,
+    intro: str,
+    sections: list[tuple[str, type[BaseModel]]],
+    skip: frozenset[str] = frozenset(),
+) -> str:
     out = [
         f"# {title}",
         "",
@@ -177,7 +203,10 @@ def _page(title: str, intro: str, sections: list[tuple[str, type[BaseModel]]]) -
     for heading, model in sections:
         if heading:
             out += [f"## {heading}", ""]
-        out += [markdown_table(model), ""]
+        out += [
+            markdown_table(model, skip if heading and "experiment" in heading else frozenset()),
+            "",
+        ]
     return "\n".join(out)
 
 
@@ -210,6 +239,7 @@ def pages() -> dict[str, str]:
             "keys. A scenario table (`[scenario]`, `[tumble]`, `[offset]`) takes the keys of "
             "a scenario file (docs/scenario-file.md). " + unit_note,
             lesson_sections,
+            frozenset(lesson.Common.model_fields),
         ),
         "docs/airframe-file.md": _page("Airframe files", unit_note, [("", AirframeFile)]),
         "docs/assets-file.md": _page(
