@@ -319,7 +319,7 @@ CASES = {
     "lesson-variants-empty": (
         broken_lesson('["baseline", "l1_velocity"]', "[]"),
         "variants",
-        "must be a list of controllers",
+        "needs at least 1, not 0: a list of controllers",
     ),
     "lesson-variant-unknown": (
         broken_lesson('"l1_velocity"', '"l1_velocty"'),

@@ -147,7 +147,7 @@ def _cell(v: object) -> str:
 def table_markdown(table: Table) -> str:
     """One results table as GitHub-flavoured Markdown."""
     lines = [f"**{markdown(table.title)}**", ""]
-    lines.append("| " + " | ".join(markdown(c) for c in table.columns) + " |")
+    lines.append("| " + " | ".join(table.columns) + " |")  # the lab's own headings
     lines.append("|" + "---|" * len(table.columns))
     for row in table.rows:
         lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
