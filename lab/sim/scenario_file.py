@@ -14,7 +14,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from lab.model.errors import NO_VALUE, InputFileError, ParameterError
+from lab.model.errors import InputFileError, ParameterError
 from lab.resources import scenarios_dir
 from lab.schema.files import parse_toml, read_text
 from lab.schema.problems import Refused, problems_from, raise_problems
@@ -82,6 +82,6 @@ def available_scenarios() -> list[str]:
 
 
 __all__ = [
-    "MAX_FILE_BYTES", "NO_VALUE", "SCENARIO_DIR", "ScenarioFileError", "available_scenarios",
+    "MAX_FILE_BYTES", "SCENARIO_DIR", "ScenarioFileError", "available_scenarios",
     "load_scenario", "scenario_from_data", "scenario_from_text",
 ]  # fmt: skip
