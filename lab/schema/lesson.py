@@ -33,7 +33,7 @@ from lab.schema.fields import (
     vector,
     whole,
 )
-from lab.schema.problems import Doc, Loc, Problem, Refused, at
+from lab.schema.problems import Doc, Loc, at, refuse
 from lab.schema.scenario import Onboard_, ScenarioFile, Sensor_, build, load_airframe_at
 
 LessonName = Annotated[
@@ -448,10 +448,6 @@ SCENARIO_TABLES = {"compare": ("scenario",), "model": ("tumble", "offset"),
 
 
 # ----------------------------------------------------------------- cross-key checks
-def _refuse(loc: Loc, value: object, reason: str) -> None:
-    raise Refused([Problem(loc, value, reason)])
-
-
 def arange(spec: list[float]) -> np.ndarray:
     """The values of a ``[start, stop, step]`` line, as the tuning-contour experiment takes them."""
     return np.round(np.arange(*spec), 6)
@@ -478,9 +474,7 @@ def check(doc: Any, raw: dict[str, Any], base: Path | None) -> None:
         quick = getattr(doc, "quick_duration", None)
         if quick is not None:
             if quick > sc.duration:
-                _refuse(
-                    ("quick_duration",), quick, f"must be <= {key}.duration = {sc.duration:g} s"
-                )
+                refuse(("quick_duration",), quick, f"must be <= {key}.duration = {sc.duration:g} s")
             build(quick_scenario(sc, quick), base, doc.name, (key,))
     _windows(doc, scenarios)
     _CHECKS[doc.experiment](doc, raw, base, scenarios)
@@ -492,33 +486,33 @@ def _windows(doc: Any, scenarios: dict[str, Any]) -> None:
         return
     duration = scenarios["scenario"].duration
     if not w[0] < w[1]:
-        _refuse(("window",), w, "must have t0 < t1 [s]")
+        refuse(("window",), w, "must have t0 < t1 [s]")
     if w[1] > duration:
-        _refuse(("window",), w, f"ends after the flight: scenario.duration = {duration:g} s")
+        refuse(("window",), w, f"ends after the flight: scenario.duration = {duration:g} s")
     quick = doc.quick_duration
     if quick is not None and w[0] >= quick:
-        _refuse(("window",), w, f"starts after the quick run ends: quick_duration = {quick:g} s")
+        refuse(("window",), w, f"starts after the quick run ends: quick_duration = {quick:g} s")
 
 
 def _budget(loc: Loc, value: object, flown_s: float, kept_s: float = 0.0) -> None:
     if flown_s > limits.LESSON_FLIGHT_MAX:
         most = limits.LESSON_FLIGHT_MAX / 3600
-        _refuse(loc, value, f"the run would fly {flown_s / 3600:.3g} hours; at most {most:g} "
+        refuse(loc, value, f"the run would fly {flown_s / 3600:.3g} hours; at most {most:g} "
                 "hours of flight fit one lesson run")  # fmt: skip
     if kept_s > limits.LESSON_RECORDED_MAX:
         most = limits.LESSON_RECORDED_MAX / 3600
-        _refuse(loc, value, f"the run would keep {kept_s / 3600:.3g} hours of flight records; "
+        refuse(loc, value, f"the run would keep {kept_s / 3600:.3g} hours of flight records; "
                 f"at most {most:g} hours fit one lesson run")  # fmt: skip
 
 
 def _check_compare(doc: Compare, raw: dict, base: Path | None, scenarios: dict) -> None:
     for i, v in enumerate(doc.variants):
         if v in doc.variants[:i]:
-            _refuse(("variants", i), v, "is listed twice")
+            refuse(("variants", i), v, "is listed twice")
     names = [s.name for s in doc.sensitivity]
     for i, name in enumerate(names):
         if name in names[:i]:
-            _refuse(("sensitivity", i, "name"), name, "another sensitivity has this name")
+            refuse(("sensitivity", i, "name"), name, "another sensitivity has this name")
     for i in range(len(doc.sensitivity)):
         data = dict(raw["scenario"])
         for table in SENSITIVITY_TABLES:
@@ -546,7 +540,7 @@ def _check_load_limits(doc: LoadLimits, raw: dict, base: Path | None, scenarios:
     load_airframe_at(("airframe",), doc.airframe, base)
     if doc.vehicle is None:
         if doc.payloads:
-            _refuse(
+            refuse(
                 ("payloads",), "[[payloads]]", "payloads are put on the vehicle: set vehicle too"
             )
         return
@@ -564,7 +558,7 @@ def _check_observability(doc: Observability, raw: dict, base: Path | None, scena
     names = [c.name for c in doc.cases]
     for i, c in enumerate(doc.cases):
         if c.name in names[:i]:
-            _refuse(("cases", i, "name"), c.name, "another case has this name")
+            refuse(("cases", i, "name"), c.name, "another case has this name")
         with at(("cases", i)):
             resolve_outputs(c.outputs)
             resolve_inputs(c.inputs)
@@ -577,13 +571,13 @@ def _check_l1_basics(doc: L1Basics, raw: dict, base: Path | None, scenarios: dic
     duration = doc.duration
     steps = duration * doc.rate
     if steps > limits.L1_BASICS_STEPS_MAX:
-        _refuse(("duration",), duration, f"with rate = {doc.rate:g} Hz a run is {steps:.3g} steps; "
+        refuse(("duration",), duration, f"with rate = {doc.rate:g} Hz a run is {steps:.3g} steps; "
                 f"at most {limits.L1_BASICS_STEPS_MAX:,} fit")  # fmt: skip
     if doc.quick_duration is not None and doc.quick_duration > duration:
-        _refuse(("quick_duration",), doc.quick_duration, f"must be <= duration = {duration:g} s")
+        refuse(("quick_duration",), doc.quick_duration, f"must be <= duration = {duration:g} s")
     for key in ("r_step_t", "sigma_t", "zoom"):
         if getattr(doc, key) > duration:
-            _refuse((key,), getattr(doc, key), f"must be <= duration = {duration:g} s")
+            refuse((key,), getattr(doc, key), f"must be <= duration = {duration:g} s")
     base_axis = default_axes("velocity")[0]
     T = 1.0 / doc.rate
     for key, field in (("gammas", "Gamma"), ("cutoffs", "omega_c")):
@@ -603,10 +597,10 @@ def _check_ilc(doc: ILC, raw: dict, base: Path | None, scenarios: dict) -> None:
     tr = doc.trajectory
     n = tr.duration / params.Ts
     if n > limits.ILC_SAMPLES_MAX:
-        _refuse(("ilc", "Ts"), params.Ts, f"trajectory.duration / Ts = {n:.4g} samples; at most "
+        refuse(("ilc", "Ts"), params.Ts, f"trajectory.duration / Ts = {n:.4g} samples; at most "
                 f"{limits.ILC_SAMPLES_MAX} fit (the lifted models are N x N per axis)")  # fmt: skip
     if params.lead_in >= tr.duration:
-        _refuse(
+        refuse(
             ("ilc", "lead_in"), params.lead_in, f"must be < trajectory.duration = {tr.duration:g} s"
         )
     with at(("pendulum",), {"leg": "leg", "attach_B": "leg"}):
@@ -621,12 +615,12 @@ def _check_ilc(doc: ILC, raw: dict, base: Path | None, scenarios: dict) -> None:
 def _axis_values(loc: Loc, spec: list[float], count_max: int) -> np.ndarray:
     start, stop, step = spec
     if step <= 0 or stop <= start:
-        _refuse(loc, spec, "must be [start, stop, step] with step > 0 and stop > start")
+        refuse(loc, spec, "must be [start, stop, step] with step > 0 and stop > start")
     if start <= 0:
-        _refuse(loc, spec, "the values must be > 0 (start > 0)")
+        refuse(loc, spec, "the values must be > 0 (start > 0)")
     n = math.ceil((stop - start) / step)
     if n > count_max:
-        _refuse(loc, spec, f"{n} values; at most {count_max} per axis fit (each is a flight)")
+        refuse(loc, spec, f"{n} values; at most {count_max} per axis fit (each is a flight)")
     return arange(spec)
 
 
@@ -638,7 +632,7 @@ def _check_tuning_contour(
     w = _axis_values(("grid", "omega_c"), doc.grid.omega_c, limits.GRID_AXIS_MAX)
     m = _axis_values(("grid", "pole"), doc.grid.pole, limits.GRID_AXIS_MAX)
     if len(w) * len(m) > limits.GRID_POINTS_MAX:
-        _refuse(("grid",), "[grid]", f"{len(w)} x {len(m)} = {len(w) * len(m)} flights; at most "
+        refuse(("grid",), "[grid]", f"{len(w)} x {len(m)} = {len(w) * len(m)} flights; at most "
                 f"{limits.GRID_POINTS_MAX} fit")  # fmt: skip
     beyond = 0
     lines = [(("grid", "pole"), m, w)]
@@ -665,7 +659,7 @@ def _check_tuning_guideline(
 
     lo, hi = doc.condition_range
     if not 0 < lo < hi:
-        _refuse(
+        refuse(
             ("condition_range",),
             doc.condition_range,
             "must be [lowest, highest] with 0 < lowest < highest",
@@ -674,7 +668,7 @@ def _check_tuning_guideline(
         try:
             tuning_from_zeta_omega(d.zeta, d.omega_0)
         except ValueError as exc:
-            _refuse(("designs", i), [d.zeta, d.omega_0], str(exc))
+            refuse(("designs", i), [d.zeta, d.omega_0], str(exc))
     n = len(doc.cutoffs) + len(doc.onset_cutoffs)
     kept = n * doc.scenario.duration
     _budget(("cutoffs",), doc.cutoffs, kept, kept)

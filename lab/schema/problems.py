@@ -272,6 +272,11 @@ class Refused(Exception):
         self.problems = problems
 
 
+def refuse(loc: Loc, value: object, reason: str) -> typing.NoReturn:
+    """Refuse the value at ``loc`` (a cross-key rule, a bound on work)."""
+    raise Refused([Problem(loc, value, reason)])
+
+
 @contextmanager
 def at(loc: Loc, rename: dict[str, str | Loc] | None = None) -> Iterator[None]:
     """Turn a :class:`ParameterError` of the core raised inside the block into a

@@ -37,7 +37,7 @@ from lab.schema.fields import (
     vector,
     whole,
 )
-from lab.schema.problems import Doc, Loc, Problem, Refused, at
+from lab.schema.problems import Doc, Loc, Problem, Refused, at, refuse
 from lab.sim.events import Attach, Detach, Hang, Push
 from lab.sim.reference import Hold, Reference, Steps, Waypoints
 from lab.sim.reference import Path as PathRef
@@ -426,7 +426,7 @@ def _mass(table: Mass_, loc: Loc, nominal: MassProperties) -> MassProperties | N
         return None
     if table.J is not None and table.J_cg is not None:
         why = "give the inertia once: J_cg (about the CG) or J (about O_B)"
-        raise Refused([Problem((*loc, "J"), table.J, why)])
+        refuse((*loc, "J"), table.J, why)
     m = nominal.m if table.mass is None else table.mass
     r_off = nominal.r_off if table.r_off is None else np.array(table.r_off)
     inertia = "J" if table.J is not None else "J_cg"
@@ -495,9 +495,7 @@ def _l1(table: L1_ | None, controller: str, rates: Rates, loc: Loc) -> L1Config 
     if table is None:
         return None
     if not controller.startswith("l1_"):
-        raise Refused(
-            [Problem(loc, "[l1]", f"an [l1] table needs an L1 controller, not {controller!r}")]
-        )
+        refuse(loc, "[l1]", f"an [l1] table needs an L1 controller, not {controller!r}")
     arch = controller[3:]
     axes = list(default_axes(arch))
     import dataclasses
@@ -509,54 +507,31 @@ def _l1(table: L1_ | None, controller: str, rates: Rates, loc: Loc) -> L1Config 
         values = value if isinstance(value, list) else [value] * 3
         with at(loc):
             axes = [dataclasses.replace(a, **{key: v}) for a, v in zip(axes, values, strict=True)]
-    K = table.K if isinstance(table.K, list) else [table.K] * 3 if table.K is not None else None
+    gains = (
+        {}
+        if table.K is None
+        else {"K": tuple(table.K if isinstance(table.K, list) else [table.K] * 3)}
+    )
     with at(loc):
-        cfg = L1Config(
-            arch, tuple(axes), tuple(K) if K else (0.5, 0.5, 0.35), table.velocity_feedforward
-        )
+        cfg = L1Config(arch, tuple(axes), velocity_feedforward=table.velocity_feedforward, **gains)
         cfg.pack(1.0 / rates.outer)  # Gamma against the loop rate
     return cfg
 
 
 def _check_work(doc: ScenarioFile, loc: Loc) -> None:
     """The cross-key bounds: integration steps and logged samples of the flight, the volume."""
-    steps = doc.duration * doc.rates.dynamics
-    if steps > limits.STEPS_MAX:
-        raise Refused(
-            [
-                Problem(
-                    (*loc, "duration"),
-                    doc.duration,
-                    f"with rates.dynamics = {doc.rates.dynamics:g} Hz that is {steps:.3g} "
-                    "integration "
-                    f"steps; at most {limits.STEPS_MAX:.3g} fit one flight (an hour at 1 kHz)",
-                )
-            ]
-        )
-    samples = doc.duration * doc.rates.log
-    if samples > limits.LOG_SAMPLES_MAX:
-        raise Refused(
-            [
-                Problem(
-                    (*loc, "duration"),
-                    doc.duration,
-                    f"with rates.log = {doc.rates.log:g} Hz that is {samples:.3g} logged samples; "
-                    "at "
-                    f"most {limits.LOG_SAMPLES_MAX:.3g} fit one flight's record "
-                    "(an hour at 200 Hz)",
-                )
-            ]
-        )
+    for rate, what, most, bound in (
+        ("dynamics", "integration steps", limits.STEPS_MAX, "an hour at 1 kHz"),
+        ("log", "logged samples", limits.LOG_SAMPLES_MAX, "an hour at 200 Hz"),
+    ):
+        hz = getattr(doc.rates, rate)
+        if doc.duration * hz > most:
+            refuse((*loc, "duration"), doc.duration,
+                   f"with rates.{rate} = {hz:g} Hz that is {doc.duration * hz:.3g} {what}; at "
+                   f"most {most:.3g} fit one flight ({bound})")  # fmt: skip
     if doc.volume.z_max <= doc.volume.ground_z:
-        raise Refused(
-            [
-                Problem(
-                    (*loc, "volume", "z_max"),
-                    doc.volume.z_max,
-                    f"must be above volume.ground_z = {doc.volume.ground_z:g} m",
-                )
-            ]
-        )
+        refuse((*loc, "volume", "z_max"), doc.volume.z_max,
+               f"must be above volume.ground_z = {doc.volume.ground_z:g} m")  # fmt: skip
 
 
 def build(
@@ -605,15 +580,8 @@ def build(
             kwargs[key] = cls(**getattr(doc, key).model_dump())
     if doc.fixed_forces is not None:
         if doc.controller != "motors":
-            raise Refused(
-                [
-                    Problem(
-                        (*loc, "fixed_forces"),
-                        doc.fixed_forces,
-                        'applies to controller = "motors" only',
-                    )
-                ]
-            )
+            why = 'applies to controller = "motors" only'
+            refuse((*loc, "fixed_forces"), doc.fixed_forces, why)
         kwargs["fixed_forces"] = tuple(doc.fixed_forces)
     with at(loc, {"drag_B": ("vehicle", "drag_B")}):
         return Scenario(**kwargs)
