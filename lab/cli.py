@@ -170,7 +170,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
     console.print(lessons)
     for file, why in broken:
         err_console.print(
-            f"lesson file {terminal(file)} is left out: {terminal(why)}", highlight=False
+            f"lesson file {terminal(file)} is left out: {terminal(why)}",
+            highlight=False,
+            soft_wrap=True,
         )
     return 0
 

@@ -149,7 +149,7 @@ class Model(Common):
 
 
 GridPoints = Annotated[
-    whole(ge=3, le=limits.LOAD_MAP_POINTS_MAX, why="16 s of bisection per map at 401"),
+    whole(ge=3, le=limits.LOAD_MAP_POINTS_MAX, why="10 s of bisection per map at 401"),
     Field(description="grid points per axis (made odd: the centre is on the grid)"),
 ]
 
