@@ -13,10 +13,10 @@ import numpy as np
 from lab.control.ilc import ILCParams, LiftedILC
 from lab.lessons.experiments import ilc
 from lab.lessons.lesson_file import load_lesson_by_name
-from lab.model.airframe import load_airframe
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
 
-SETTINGS = load_lesson_by_name("ilc").settings
+SETTINGS = load_lesson_by_name("ilc").config
 
 
 def bob() -> SuspendedPayload:

@@ -21,7 +21,7 @@ STACKS = ("baseline", "l1_velocity", "l1_position", "l1_attitude", "velocity_tra
 
 def scenarios() -> dict[str, Scenario]:
     """2 s flights of every stack with noise, a step, a payload, a push and a pendulum."""
-    from lab.model.airframe import load_airframe
+    from lab.schema.airframe import load_airframe
 
     legs = load_airframe()
     ref = Steps((0.0, 0.0, 1.0), (0.2,), ((0.4, -0.3, 1.2),))
