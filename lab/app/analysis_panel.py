@@ -289,6 +289,7 @@ class AnalysisPanel:
             self.numbers.content = "_preparing the analysis (identifying the plant A(s))..._"
             return
         from lab.analysis.l1_closed_loop import VelocityL1Params, analyze_velocity_l1
+
         a = ANALYSIS_AXES[self.axis.value]
         ax = self._config.axes[a]  # type: ignore[index]
         key = (ax, self._config.K[a], a, self.bounds["L"], self.bounds["L0"], self._controller)

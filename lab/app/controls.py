@@ -5,8 +5,8 @@ Every control acts on the browser's :class:`~lab.app.session.FlightSession` thro
 :class:`~lab.model.errors.ParameterError` to a notification (the core's reason, and that
 nothing changed). Numbers are :class:`~lab.app.inputs.LiveNumber` (a slider and a text box,
 flown live) or :class:`~lab.app.inputs.NumberBox` (typed, read when a button is pressed).
-Callbacks triggered by Python-side assignments (``event.client`` is None; viser-notes P16)
-are ignored: they come from :meth:`FlyTab.sync` and :meth:`VehicleTab.sync`, which show
+Callbacks triggered by Python-side assignments (``event.client`` is None; docs/viser-notes.md
+§12) are ignored: they come from :meth:`FlyTab.sync` and :meth:`VehicleTab.sync`, which show
 the session's values after someone else changed them.
 """
 
@@ -72,7 +72,7 @@ class Actions(Protocol):
     def notify(self, title: str, body: str, color: str = "blue") -> None: ...
 
 
-#: the Vehicle tab's response sliders: label, range, step, hint (the AR.Drone notes' ranges)
+#: the Vehicle tab's response sliders: label, range, step, hint (docs/vehicle-response.md §8)
 RESPONSE_SLIDERS = {
     "command_delay": (
         "command delay [s]", 0.0, 0.2, 0.005,

@@ -21,11 +21,13 @@ from lab.app.jobs import Jobs
 from lab.app.lesson_flights import is_compare, result_markdown, uses_scenario, with_vehicle
 from lab.app.overlays import LANE_SPACING
 from lab.app.session import FlightSession, Snapshot
+from lab.lessons import template
 from lab.lessons.lesson_file import LESSON_DIR, Lesson, load_lesson, load_lesson_by_name
 from lab.lessons.result import Replay
 from lab.lessons.style import color, label
 from lab.model.errors import ParameterError
 from lab.sim.batch import report_progress
+from lab.text import markdown
 
 NO_LESSON = "(no lesson found)"
 
@@ -158,8 +160,15 @@ class LessonTab:
         )
         if is_compare(lesson):
             how += f" (each ghost in its own lane, {LANE_SPACING:g} m apart along x)"
-        self.title.content = f"**{lesson.title}**\n\n_Run lesson_ {how}."
-        self.body.content = demote_headings(lesson.body)
+        self.title.content = f"**{markdown(lesson.title)}**\n\n_Run lesson_ {how}."
+        # the numbers the sheet cites come from a run: until then each reads BEFORE_RUN
+        self.body.content = demote_headings(template.before_run(lesson.body))
+
+    def show_sheet(self, lesson: Lesson, sheet: str) -> None:
+        """Show the sheet of a run of ``lesson``, its numbers filled in (if it is still the
+        chosen lesson)."""
+        if sheet and self.choice.value == lesson.name:
+            self.body.content = demote_headings(sheet)
 
     def start(self) -> None:
         """Run the chosen lesson (live for a compare-lesson, headless otherwise)."""
@@ -187,12 +196,12 @@ class LessonTab:
         self.progress.visible = True
         self.progress.animated = True
         self.progress.value = 100.0
-        self.results.content = f"running **{lesson.title}** headless..."
+        self.results.content = f"running **{markdown(lesson.title)}** headless..."
         refused = self.jobs.submit("headless lesson", self, self._headless, lesson, quick)
         if refused is not None:
             self._busy = False
             self.progress.visible = False
-            self.results.content = f"**{lesson.title}** did not start: {refused}"
+            self.results.content = f"**{markdown(lesson.title)}** did not start: {refused}"
             self.actions.notify(f"Lesson {lesson.name} not started", refused, "orange")
 
     def _progress(self, lesson: Lesson, what: str, done: int, total: int) -> None:
@@ -200,9 +209,8 @@ class LessonTab:
         self.last_progress = (what, done, total)
         self.progress.animated = False
         self.progress.value = round(100.0 * done / max(total, 1), 1)
-        self.results.content = (
-            f"running **{lesson.title}** headless: {what}, {done} of {total} done"
-        )
+        title, what = markdown(lesson.title), markdown(what)
+        self.results.content = f"running **{title}** headless: {what}, {done} of {total} done"
 
     def _headless(self, lesson: Lesson, quick: bool) -> None:
         from lab.lessons.runner import run_lesson
@@ -213,6 +221,7 @@ class LessonTab:
             ):
                 result = run_lesson(lesson, quick=quick)
             self.results.content = result_markdown(result)
+            self.show_sheet(lesson, result.sheet)
             self._playback = result.playback()
             self.replay.visible = self._playback is not None
             if self._playback is not None:
@@ -227,8 +236,8 @@ class LessonTab:
                 "Lesson finished", f"{lesson.title}: the table is in the Lesson tab"
             )
         except Exception as exc:  # an experiment still being written, or a failing one
-            why = f"{type(exc).__name__}: {exc}"
-            self.results.content = f"**the lesson could not run**: {why}"
+            why = str(exc) if isinstance(exc, ParameterError) else f"{type(exc).__name__}: {exc}"
+            self.results.content = f"**the lesson could not run**: {markdown(why)}"
             self.actions.notify(f"Lesson {lesson.name} failed", why, "red")
         finally:
             self._busy = False
@@ -313,6 +322,7 @@ class LessonTab:
         if run.done and self._shown is not run:
             self._shown = run
             self.results.content = run.results
+            self.show_sheet(run.lesson, run.sheet)
             self.actions.notify(
                 "Lesson finished", f"{run.lesson.title}: the table is in the Lesson tab"
             )

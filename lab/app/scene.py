@@ -2,7 +2,7 @@
 
 The drawn vehicle's geometry (hull, arms, motors, rotors, colours) is read from
 ``assets/quadrotor.toml`` and turned into trimesh meshes at start-up. Colours are vertex
-colours, so the GLB export needs no face-to-vertex conversion (viser-notes P6). The GLB
+colours, so the GLB export needs no face-to-vertex conversion (docs/viser-notes.md §5). The GLB
 bytes are built once per process and sent to every browser.
 
 Scene tree (names under ``root``, default ``/quad``); the ground is shared by every browser,
@@ -24,22 +24,24 @@ from __future__ import annotations
 
 import functools
 import math
-import tomllib
 import warnings
 from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
 
+from lab.resources import assets_dir
+from lab.schema.assets import read_assets
+
 if TYPE_CHECKING:  # trimesh takes a second to import: the meshes are built on first use
     import trimesh
 
-#: the default geometry file (repository root / assets)
-ASSET = Path(__file__).resolve().parents[2] / "assets" / "quadrotor.toml"
+#: the default geometry file (``assets/`` of the repository or of the installed package)
+ASSET = assets_dir() / "quadrotor.toml"
 
 #: unit vectors from the centre to rotors 1-4 in F_B ("+" layout)
 ROTOR_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
@@ -90,23 +92,14 @@ class QuadGeometry:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> QuadGeometry:
-        """Read a geometry file; keys missing from it keep their defaults.
+        """Read a geometry file (:mod:`lab.schema.assets`); keys missing from it keep their
+        defaults.
 
         Raises:
-            ValueError: on a key this class does not know (a typo in the file).
+            InputFileError: on a mistake in the file (a typo, a wrong type, a value out of
+                range), naming the key, its line and why.
         """
-        data = tomllib.loads(Path(path).read_text())
-        known = {f.name for f in fields(cls)}
-        values: dict[str, object] = {}
-        for section, table in data.items():
-            if not isinstance(table, dict):
-                raise ValueError(f"{path}: [{section}] must be a table")
-            for key, value in table.items():
-                name = f"{section}_{key}"
-                if name not in known:
-                    raise ValueError(f"{path}: unknown key {section}.{key}")
-                values[name] = tuple(value) if isinstance(value, list) else value
-        return cls(**values)  # type: ignore[arg-type]
+        return cls(**read_assets(path))
 
     @property
     def rotor_z(self) -> float:

@@ -9,7 +9,7 @@ with the vehicle. Every change goes through the core, which validates it first: 
 
 The session knows nothing about viser. All methods take :attr:`FlightSession.lock`, so the
 GUI callbacks (viser's thread pool) and the display thread can use one session safely
-(viser-notes P16).
+(docs/viser-notes.md §12).
 """
 
 from __future__ import annotations
@@ -24,11 +24,9 @@ import numpy as np
 from lab.analysis.load_limits import mass_limits_closed_form
 from lab.app.history import History
 from lab.app.lesson_flights import (
-    compare_notes,
     compare_scenarios,
-    compare_table,
+    finished_lesson,
     main_variant,
-    tables_markdown,
 )
 from lab.app.references import REFERENCE_KINDS, make_reference
 from lab.app.vehicle import feasible_interval, make_payload, swap_base
@@ -42,7 +40,6 @@ from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.events import Attach
 from lab.sim.flight import Flight
-from lab.sim.kernel import STOP_REASONS
 from lab.sim.limits import (
     LIMITS,
     VehicleLimits,
@@ -54,8 +51,27 @@ from lab.sim.reference import Hold
 from lab.sim.result import signal_names
 from lab.sim.scenario import FlightVolume, Scenario, TruthPhase
 
-#: the controllers the GUI offers (lab.sim.scenario.CONTROLLERS without the test stacks)
-LIVE_CONTROLLERS = ("baseline", "l1_velocity", "l1_position", "l1_attitude")
+#: the controllers the GUI offers (lab.sim.scenario.CONTROLLERS without the test stacks),
+#: then those of ``l1lab serve --controllers DIR`` (:func:`add_controllers`)
+LIVE_CONTROLLERS = ["baseline", "l1_velocity", "l1_position", "l1_attitude"]
+#: the file of each added controller, by the name the GUI shows ("pd.py:PDHover")
+PLUGIN_SPECS: dict[str, str] = {}
+
+
+def add_controllers(specs: Sequence[str]) -> list[str]:
+    """Offer the controllers ``FILE.py:ClassName`` (absolute files) in every browser's list;
+    return the names shown. A browser only ever chooses among these."""
+    names = []
+    for spec in specs:
+        file, _, cls = spec.rpartition(":")
+        name = f"{file.replace(chr(92), '/').rsplit('/', 1)[-1]}:{cls}"
+        PLUGIN_SPECS[name] = spec
+        if name not in LIVE_CONTROLLERS:
+            LIVE_CONTROLLERS.append(name)
+        names.append(name)
+    return names
+
+
 #: simulation speeds offered (simulated seconds per wall-clock second)
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: length of a live flight before it restarts [s]
@@ -119,6 +135,7 @@ class LessonRun:
         main: the controller drawn as the vehicle.
         done: every flight has ended.
         results: the results table and notes (Markdown), once done.
+        sheet: the lesson's sheet with the flights' numbers filled in, once done.
     """
 
     lesson: Lesson
@@ -127,6 +144,7 @@ class LessonRun:
     main: str
     done: bool = False
     results: str = ""
+    sheet: str = ""
 
     @property
     def duration(self) -> float:
@@ -378,7 +396,7 @@ class FlightSession:
             elif not f.running:
                 if self._stopped_since is None:
                     self._stopped_since = now
-                    self.last_stop_reason = STOP_REASONS.get(f.stop_code, "stopped")
+                    self.last_stop_reason = f.stop_reason
                 elif now - self._stopped_since >= RESTART_DELAY:
                     self._reset_locked()
             return flown
@@ -638,7 +656,7 @@ class FlightSession:
             config = self.l1_configs[arch] if arch else None
             if config is not None:
                 config.pack(self.flight.outer_period * self.flight.dt)  # validate first
-            self.flight.set_controller(controller, config)
+            self.flight.set_controller(PLUGIN_SPECS.get(controller, controller), config)
             self.controller = controller
             self._changed(source)
 
@@ -754,9 +772,10 @@ class FlightSession:
     def _finish_lesson(self) -> None:
         run = self.lesson
         assert run is not None
-        table = compare_table(run.lesson, run.flights, run.quick)
-        notes = compare_notes(run.lesson, run.flights, run.quick)
-        run.results = tables_markdown([table], notes)
+        try:
+            run.results, run.sheet = finished_lesson(run.lesson, run.flights, run.quick)
+        except ParameterError as exc:  # a lesson file naming a metric these flights lack
+            run.results = f"**the lesson's text cannot be filled in**: {exc}"
         run.done = True
         self.playing = False
         self._changed(settings=False)
@@ -890,8 +909,7 @@ class FlightSession:
             elif self.lesson is not None:
                 state = "lesson finished" if self.lesson.done else "this flight ended"
             else:
-                reason = STOP_REASONS.get(f.stop_code, "stopped")
-                state = f"stopped: {reason}. Restarting..."
+                state = f"stopped: {f.stop_reason}. Restarting..."
             truth = f.truth_now()
             payloads = ", ".join(f.payloads) or "none"
             text = (

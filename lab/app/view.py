@@ -25,7 +25,7 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import viser
@@ -48,8 +48,12 @@ from lab.control.architectures import L1Config
 from lab.model.errors import ParameterError
 from lab.model.rotation import euler_to_quaternion_wxyz
 
-if TYPE_CHECKING:
-    from lab.app.server import LabApp
+
+class Presenter(Protocol):
+    """What a view needs of the lab (``lab.app.server.LabApp``): presenter mode."""
+
+    def present(self, view: ClientView, on: bool) -> None: ...
+
 
 #: trail points drawn per trail
 TRAIL_POINTS = 100
@@ -81,7 +85,7 @@ class ClientView:
 
     def __init__(
         self,
-        app: LabApp,
+        app: Presenter,
         client: viser.ClientHandle,
         session: FlightSession,
         geometry: QuadGeometry,

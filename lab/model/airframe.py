@@ -1,15 +1,15 @@
 """Airframes: rotor geometry and limits, drag, and the nominal mass properties.
 
 Parameter files live in ``lab/model/airframes/*.toml``, one vehicle each, with a unit and
-a source on every line. The rotor layout is the "+" of thesis eq. 4.36 (Fig. 2.1):
-rotor 1 on +x_B (front), 2 on +y_B (left), 3 on -x_B (back), 4 on -y_B (right), each at
-distance ``l`` from the geometric centre O_B. Rotors 1 and 3 produce a positive drag
-moment about z_B, 2 and 4 a negative one: ``M_i = +-gamma F_i``.
+a source on every line; :func:`lab.schema.airframe.load_airframe` reads them. The rotor
+layout is the "+" of thesis eq. 4.36 (Fig. 2.1): rotor 1 on +x_B (front), 2 on +y_B
+(left), 3 on -x_B (back), 4 on -y_B (right), each at distance ``l`` from the geometric
+centre O_B. Rotors 1 and 3 produce a positive drag moment about z_B, 2 and 4 a negative
+one: ``M_i = +-gamma F_i``.
 """
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +19,32 @@ from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 
 AIRFRAME_DIR = Path(__file__).parent / "airframes"
+
+
+def linear_drag(value: object, name: str = "drag.linear_B") -> np.ndarray:
+    """Linear drag coefficients on the body-frame velocity v_B, (x, y, z) [N/(m/s)].
+
+    The drag force is ``-diag(d) v_B``, acting at O_B; a coefficient of 0 turns it off on
+    that axis.
+
+    Raises:
+        ParameterError: not 3 finite numbers, or a negative one (it would push the vehicle
+            along its velocity).
+    """
+    try:
+        d = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be 3 numbers (x, y, z) in N/(m/s)") from None
+    if d.shape != (3,):
+        raise ParameterError(name, value, "must be 3 numbers (x, y, z) in N/(m/s)")
+    if not np.all(np.isfinite(d)):
+        raise ParameterError(name, value, "must be finite (no nan or inf)")
+    if np.any(d < 0.0):
+        raise ParameterError(
+            name, value, "a drag coefficient must be >= 0 N/(m/s) (0 turns drag off on that axis)"
+        )
+    d.setflags(write=False)  # an airframe's is shared by every scenario that loads it
+    return d
 
 
 @dataclass(frozen=True)
@@ -120,6 +146,9 @@ class Airframe:
     drag_B: np.ndarray = field(default_factory=lambda: np.zeros(3))
     legs: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "drag_B", linear_drag(self.drag_B, "drag_B"))
+
     def leg(self, name: str) -> np.ndarray:
         """The attachment point ``name`` in the body frame [m]."""
         if name not in self.legs:
@@ -132,33 +161,3 @@ class Airframe:
 def available_airframes() -> list[str]:
     """Names of the airframe parameter files shipped with the lab."""
     return sorted(p.stem for p in AIRFRAME_DIR.glob("*.toml"))
-
-
-def load_airframe(name_or_path: str | Path = "ardrone2") -> Airframe:
-    """Read an airframe parameter file by name (``"ardrone2"``) or path."""
-    path = Path(name_or_path)
-    if not path.suffix:
-        path = AIRFRAME_DIR / f"{name_or_path}.toml"
-    if not path.is_file():
-        raise ParameterError(
-            "airframe", str(name_or_path), f"no such airframe; choose from {available_airframes()}"
-        )
-    with path.open("rb") as fh:
-        data = tomllib.load(fh)
-    try:
-        mass = MassProperties.from_cg_inertia(
-            data["mass"]["m"], data["mass"].get("r_off", (0.0, 0.0, 0.0)), data["mass"]["J_cg"]
-        )
-        rotor = Rotor(**data["rotor"])
-        drag = np.array(data.get("drag", {}).get("linear_B", (0.0, 0.0, 0.0)), dtype=float)
-        legs = {k: tuple(float(x) for x in v) for k, v in data.get("legs", {}).items()}
-        return Airframe(
-            name=data["name"],
-            source=data.get("source", ""),
-            mass=mass,
-            rotor=rotor,
-            drag_B=drag,
-            legs=legs,
-        )
-    except KeyError as exc:
-        raise ParameterError(str(path), exc.args[0], "missing key in airframe file") from None

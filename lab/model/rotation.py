@@ -9,7 +9,7 @@ Conventions (pinned by ``tests/model/test_frames.py``):
   theta about the new y, then roll phi about the new x.
 - ``C_BI(phi, theta, psi) = C_x(phi) C_y(theta) C_z(psi)`` maps **inertial components to
   body components**, r_B = C_BI r_I (eq. 4.5). The thesis prints this matrix in eq. 4.6
-  under the label C_IB (thesis-notes item 3); the kinematics (4.13) need its transpose
+  under the label C_IB (docs/thesis-errata.md §3); the kinematics (4.13) need its transpose
   ``C_IB = C_BI^T``, which maps body components to inertial ones.
 - With these signs a positive pitch tilts the nose **down** and the thrust towards +x_I
   (for psi = 0); a positive roll tilts the thrust towards -y_I.
@@ -39,24 +39,51 @@ def cross_matrix(a: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
+def dcm_BI(
+    phi: float, theta: float, psi: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The entries of ``C_BI`` row by row: (c00, c01, c02, c10, ..., c22).
+
+    The one definition of the rotation matrix (eq. 4.6, Z-Y-X Euler angles): every
+    compiled function that rotates a vector calls this (or :func:`dcm_from_trig` with the
+    sines and cosines it has already). Row ``i`` is body axis ``i`` in inertial components,
+    so ``r_B[i] = sum_j c_ij r_I[j]`` and ``r_I[j] = sum_i c_ij r_B[i]``. Returned as nine
+    numbers (no array), so the compiled loop keeps them in registers.
+    """
+    return dcm_from_trig(
+        np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    )
+
+
+@njit(cache=True)
+def dcm_from_trig(
+    cf: float, sf: float, ct: float, st: float, cp: float, sp: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """:func:`dcm_BI` from cos and sin of phi, theta and psi."""
+    return (
+        ct * cp,
+        ct * sp,
+        -st,
+        sf * st * cp - cf * sp,
+        sf * st * sp + cf * cp,
+        sf * ct,
+        cf * st * cp + sf * sp,
+        cf * st * sp - sf * cp,
+        cf * ct,
+    )
+
+
+@njit(cache=True)
 def C_BI(phi: float, theta: float, psi: float) -> np.ndarray:
     """Rotation matrix from inertial to body components, ``r_B = C_BI @ r_I``.
 
-    This is the matrix printed in thesis eq. 4.6 (there labelled C_IB).
+    This is the matrix printed in thesis eq. 4.6 (there labelled C_IB), from :func:`dcm_BI`.
     """
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    c = dcm_BI(phi, theta, psi)
     out = np.empty((3, 3))
-    out[0, 0] = ct * cp
-    out[0, 1] = ct * sp
-    out[0, 2] = -st
-    out[1, 0] = sf * st * cp - cf * sp
-    out[1, 1] = sf * st * sp + cf * cp
-    out[1, 2] = sf * ct
-    out[2, 0] = cf * st * cp + sf * sp
-    out[2, 1] = cf * st * sp - sf * cp
-    out[2, 2] = cf * ct
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = c[3 * i + j]
     return out
 
 

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import csv
-import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+
+from lab.control.architectures import ADAPTED
+from lab.control.stacks import Baseline, l1_signals
+from lab.output import Outputs, json_text
 
 if TYPE_CHECKING:
     from lab.sim.scenario import Scenario
@@ -25,25 +28,19 @@ FORCE_NAMES = ("F1", "F2", "F3", "F4")
 
 
 def signal_names(controller: str) -> tuple[str, ...]:
-    """Names of the logged internal signals of a controller stack."""
+    """Names of the logged internal signals of a built-in controller (its ``signals``)."""
     if controller == "baseline":
-        return ("acc_x_meas", "acc_y_meas", "acc_z_meas")
-    if controller.startswith("l1_"):
-        axes = ("phi", "theta", "vz") if controller == "l1_attitude" else ("x", "y", "z")
-        names = ("sigma_hat", "u", "y_hat", "y_tilde", "r")
-        return tuple(f"{n}_{a}" for n in names for a in axes)
+        return tuple(s.name for s in Baseline.signals)
+    if controller.startswith("l1_") and controller[3:] in ADAPTED:
+        return tuple(s.name for s in l1_signals(controller[3:]))
     return ()
 
 
 def signal_units(controller: str) -> tuple[str, ...]:
     """The three L1 axes of ``controller`` with the units of their signals (sigma_hat, u,
     y_hat, y_tilde, r are all in the units of the adapted output); empty for the baseline."""
-    if controller == "l1_attitude":
-        return ("phi [rad]", "theta [rad]", "vz [m/s]")
-    if controller == "l1_velocity":
-        return ("x [m/s]", "y [m/s]", "z [m/s]")
-    if controller == "l1_position":
-        return ("x [m]", "y [m]", "z [m]")
+    if controller.startswith("l1_") and controller[3:] in ADAPTED:
+        return tuple(f"{axis} [{unit}]" for axis, unit in ADAPTED[controller[3:]])
     return ()
 
 
@@ -67,6 +64,8 @@ class Result:
         stop_reason: the reason in words.
         t_final: time the flight ended [s].
         final_state: truth state at t_final (12).
+        signal_units: the unit of each signal column.
+        controller_name: the controller flown (a built-in name or the class's name).
     """
 
     scenario: Scenario
@@ -83,6 +82,8 @@ class Result:
     stop_reason: str
     t_final: float
     final_state: np.ndarray
+    signal_units: tuple[str, ...] = ()
+    controller_name: str = ""
 
     @property
     def completed(self) -> bool:
@@ -91,7 +92,42 @@ class Result:
 
     def signal(self, name: str) -> np.ndarray:
         """The internal signal ``name`` over time."""
+        if name not in self.signal_names:
+            from lab.model.errors import ParameterError
+
+            raise ParameterError("signal", name, f"the controller's signals: {self.signal_names}")
         return self.signals[:, self.signal_names.index(name)]
+
+    @property
+    def label(self) -> str:
+        """The controller's name, for legends."""
+        return self.controller_name or self.scenario.controller
+
+    def to_pandas(self) -> Any:
+        """Every time series as a pandas DataFrame indexed by time ``t`` [s] (the columns of
+        :meth:`columns`; needs pandas: ``pip install -e '.[notebook]'``)."""
+        import pandas as pd
+
+        cols = self.columns()
+        t = cols.pop("t")
+        return pd.DataFrame(cols, index=pd.Index(t, name="t"))
+
+    def plot(self, kind: str = "position", ax: Any = None) -> Any:
+        """A matplotlib figure of the flight.
+
+        Args:
+            kind: ``"position"`` (x, y, z against the reference), ``"attitude"`` (roll,
+                pitch, yaw and their commands), ``"commands"`` (the four commands),
+                ``"forces"`` (rotor forces), ``"signals"`` (the controller's named
+                signals, with their units), or a signal's name.
+            ax: axes to draw into (one, for a single signal); default a new figure.
+
+        Returns:
+            The figure (it shows itself in a notebook).
+        """
+        from lab.sim.plots import plot_result
+
+        return plot_result(self, kind, ax)
 
     def _window(self, t0: float, t1: float | None) -> np.ndarray:
         t1 = self.t[-1] + 1.0 if t1 is None else t1
@@ -149,7 +185,7 @@ class Result:
         sc = self.scenario
         return {
             "scenario": sc.name,
-            "controller": sc.controller,
+            "controller": self.controller_name or sc.controller,
             "stop_reason": self.stop_reason,
             "stop_code": self.stop_code,
             "completed": self.completed,
@@ -180,17 +216,29 @@ class Result:
             cols[n] = self.signals[:, i]
         return cols
 
-    def to_csv(self, path: str | Path) -> None:
-        """Write every time series as CSV (one row per log sample)."""
+    def write_csv(self, fh: IO[str]) -> None:
+        """Write every time series as CSV (one row per log sample) to an open text file."""
         cols = self.columns()
-        with Path(path).open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols.keys())
-            w.writerows(np.column_stack(list(cols.values())).tolist())
+        w = csv.writer(fh)
+        w.writerow(cols.keys())
+        table = np.column_stack(list(cols.values()))
+        for start in range(0, len(table), 10_000):  # a block at a time: no second copy in lists
+            w.writerows(table[start : start + 10_000].tolist())
 
-    def to_json(self, path: str | Path, include_series: bool = False) -> None:
-        """Write the summary (and optionally the time series) as JSON."""
+    def json_text(self, include_series: bool = False) -> str:
+        """The summary (and optionally the time series) as JSON (non-finite numbers as null,
+        named under ``non_finite``)."""
         data = self.summary()
         if include_series:
             data["series"] = {k: v.tolist() for k, v in self.columns().items()}
-        Path(path).write_text(json.dumps(data, indent=2))
+        return json_text(data, indent=2)
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write every time series as CSV, whole or not at all (:class:`lab.output.Outputs`)."""
+        with Outputs() as out, out.open("csv", path, newline="") as fh:
+            self.write_csv(fh)
+
+    def to_json(self, path: str | Path, include_series: bool = False) -> None:
+        """Write the summary (and optionally the time series) as JSON, whole or not at all."""
+        with Outputs() as out, out.open("json", path) as fh:
+            fh.write(self.json_text(include_series))

@@ -9,34 +9,58 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from lab.control.architectures import L1Config
 from lab.control.baseline import BaselineParams
+from lab.control.interface import Controller
 from lab.control.onboard import OnboardParams
-from lab.model.airframe import Airframe, load_airframe
+from lab.control.params import kernel_view, to_kernel
+from lab.control.plugins import absolute_spec, is_spec, load_controller
+from lab.control.stacks import BUILTIN, builtin_controller
+from lab.model.airframe import Airframe, linear_drag
 from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
+from lab.schema.limits import DURATION_MAX
 from lab.sim.events import Attach, Detach, Event, Hang, Push
 from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
 #: the longest flight [s]: the whole record (200 Hz, truth, sensors, commands, signals) is
-#: kept in memory, about 0.4 GB for an hour
-MAX_DURATION = 3600.0
+#: kept in memory, about 0.4 GB for an hour (what it costs: lab.schema.limits)
+MAX_DURATION = DURATION_MAX
 
-#: controller stacks a scenario can name
-CONTROLLERS = (
-    "baseline",
-    "l1_velocity",
-    "l1_position",
-    "l1_attitude",
-    "velocity_tracking",
-    "motors",
-)
+#: the controllers a scenario can name (besides a file: "FILE.py:ClassName")
+CONTROLLERS = (*BUILTIN, "motors")
+
+
+def resolve_controller(name: object, base_dir: str | Path | None = None) -> str:
+    """The controller ``name`` as a scenario flies it: a built-in name (:data:`CONTROLLERS`)
+    as it is, a controller class in a file, ``"path/to/file.py:ClassName"``, with its file
+    made absolute (relative to ``base_dir``, default the working folder) once the file loads
+    and the class follows the controller interface (:func:`lab.control.plugins.load_controller`).
+
+    Raises:
+        ParameterError: naming ``controller`` and what it may be; for a file, a
+            :class:`~lab.control.plugins.ControllerError` naming the file, the line and why.
+    """
+    if isinstance(name, str) and name in CONTROLLERS:
+        return name
+    if isinstance(name, str) and is_spec(name):
+        spec = absolute_spec(name, base_dir)
+        load_controller(spec)
+        return spec
+    raise ParameterError(
+        "controller",
+        name,
+        f"unknown controller; choose from {list(CONTROLLERS)} or give a controller class "
+        "as 'path/to/file.py:ClassName'",
+    )
 
 
 @dataclass(frozen=True)
@@ -114,10 +138,9 @@ class FlightVolume:
     rate_max: float = 60.0
     pitch_max: float = math.radians(80.0)
 
-    def as_array(self) -> np.ndarray:
-        return np.array(
-            [self.ground_z, self.xy_max, self.z_max, self.speed_max, self.rate_max, self.pitch_max]
-        )
+    def kernel(self) -> VolumeKernel:  # type: ignore[valid-type]
+        """The numbers as the compiled loop reads them."""
+        return to_kernel(self, VolumeKernel)
 
     def require_reachable(
         self,
@@ -164,6 +187,9 @@ class FlightVolume:
                 )
 
 
+VolumeKernel = kernel_view(FlightVolume, "VolumeKernel")
+
+
 @dataclass(frozen=True)
 class InitialState:
     """Initial truth state (defaults: at rest at the reference start)."""
@@ -184,7 +210,13 @@ class Scenario:
         truth_mass: the **true** mass properties at t = 0 (default: the airframe's nominal).
         model_mass: what the **controllers believe** (default: the airframe's nominal,
             no payload). Truth and model are always separate objects.
-        controller: the stack, one of :data:`CONTROLLERS`.
+        drag_B: linear drag on the **true** vehicle's body velocity, (x, y, z) [N/(m/s)]
+            (default None: the airframe's; ``(0, 0, 0)`` turns drag off). The controllers'
+            model has no drag either way.
+        controller: a built-in controller (:data:`CONTROLLERS`; "motors": fixed rotor
+            forces, no controller) or a controller class in a file, "FILE.py:ClassName"
+            (a relative FILE from the working folder; the scenario-file reader makes it
+            relative to the file).
         reference: the desired position and heading over time.
         duration: flight time [s].
         events: payloads attached or dropped, pushes.
@@ -206,6 +238,7 @@ class Scenario:
     airframe: Airframe = field(default_factory=load_airframe)
     truth_mass: MassProperties | None = None
     model_mass: MassProperties | None = None
+    drag_B: tuple[float, float, float] | None = None
     controller: str = "baseline"
     reference: Reference = field(default_factory=Hold)
     duration: float = 10.0
@@ -223,12 +256,7 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if self.controller not in CONTROLLERS:
-            raise ParameterError(
-                "controller",
-                self.controller,
-                f"unknown controller; choose from {list(CONTROLLERS)}",
-            )
+        resolve_controller(self.controller)  # a file: it loads, the class is a controller
         if not isinstance(self.duration, int | float) or not math.isfinite(self.duration):
             raise ParameterError("duration", self.duration, "must be a finite number of seconds")
         if self.duration <= 0:
@@ -243,6 +271,8 @@ class Scenario:
             raise ParameterError("gravity", self.gravity, "must be a finite number >= 0")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", self.seed, "must be a whole number >= 0")
+        if self.drag_B is not None:
+            linear_drag(self.drag_B, "drag_B")
         forces = np.asarray(self.fixed_forces, dtype=float)
         if forces.shape != (4,) or not np.all(np.isfinite(forces)) or np.any(forces < 0):
             raise ParameterError(
@@ -250,7 +280,8 @@ class Scenario:
             )
         names: set[str] = set()
         hanging = False
-        for i, ev in enumerate(sorted(self.events, key=lambda e: e.t)):
+        # in time order; a mistake is named by the event's place in ``events``
+        for i, ev in sorted(enumerate(self.events), key=lambda p: p[1].t):
             where = f"events[{i}].t"
             if not isinstance(ev.t, int | float) or not math.isfinite(ev.t) or ev.t < 0:
                 raise ParameterError(where, ev.t, "an event time must be a number >= 0 s")
@@ -292,10 +323,24 @@ class Scenario:
             return self.l1
         return L1Config(arch)
 
+    def make_controller(self) -> Controller | None:
+        """A fresh instance of the scenario's controller (None for "motors")."""
+        if self.controller == "motors":
+            return None
+        if is_spec(self.controller):
+            return load_controller(self.controller)()
+        l1 = self.l1_config() if self.controller.startswith("l1_") else None
+        return builtin_controller(self.controller, self.baseline, l1, self.rates.outer)
+
     @property
     def truth(self) -> MassProperties:
         """True mass properties at t = 0."""
         return self.truth_mass if self.truth_mass is not None else self.airframe.mass
+
+    @property
+    def truth_drag_B(self) -> np.ndarray:
+        """Linear drag on the true vehicle's v_B [N/(m/s)]: ``drag_B``, else the airframe's."""
+        return self.airframe.drag_B if self.drag_B is None else linear_drag(self.drag_B)
 
     @property
     def model(self) -> MassProperties:

@@ -3,7 +3,7 @@
 One lab server, one Chromium and one first tab per module (``conftest.py``); the tests run
 in file order and share that tab's flight, each leaving it as a free hover flight. Every
 check uses deadlines and polling, never rates: headless SwiftShader on 2 shared cores
-applies only a few display updates per second (viser-notes P12).
+applies only a few display updates per second (docs/viser-notes.md §11).
 """
 
 from __future__ import annotations
@@ -33,6 +33,11 @@ from tests.app.pages import (
     slider_box,
     tab,
 )
+from tests.tolerance import roundoff
+
+# numbers typed into the GUI or held constant: parsed to the nearest double on both sides, a
+# slider step or an interpolation of equal values away at most a few roundings
+TYPED = {"rel": roundoff(1.0, 4), "abs": 0}
 
 pytestmark = [
     pytest.mark.browser,
@@ -68,7 +73,8 @@ def test_page_loads_and_scene_draws(browser: Browser, app: LabApp) -> None:
     wait_until(lambda: browser_pose(page, "/quad") != first, 30, "the /quad pose to change")
     wait_until(lambda: browser_pose(page, "/quad/rotor1") != rotor, 30, "rotor 1 to spin")
     pose = browser_pose(page, "/quad")
-    assert abs(np.linalg.norm(pose["wxyz"]) - 1.0) < 1e-6
+    # a unit quaternion of a few sines and cosines, sent as float64: unit to round-off
+    assert abs(np.linalg.norm(pose["wxyz"]) - 1.0) <= roundoff(1.0, 16)
     assert app.error is None
 
 
@@ -95,7 +101,7 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
     tab(page, "Lesson")
     expect(page.get_by_label("lesson", exact=True)).to_be_visible()
     expect(page.get_by_role("button", name="Run lesson")).to_be_visible()
-    # the plots: seven charts on a fixed 10 s window relative to now (P7, P8)
+    # the plots: seven charts on a fixed 10 s window relative to now (docs/viser-notes.md §7, §8)
     tab(page, "Plots")
     wait_until(lambda: len(page.evaluate(UPLOTS_JS)) >= 7, 60, "seven uPlot charts mounted")
     charts = page.evaluate(UPLOTS_JS)
@@ -107,7 +113,7 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
         assert c["len"] == PLOT_POINTS
         assert c["xmin"] <= -9.0 and c["xmax"] >= -0.5
         assert all(v is not None and math.isfinite(v) for v in c["last"])
-    assert chart(page, "z: position")["last"][2] == pytest.approx(1.0)  # z_des = 1 m
+    assert chart(page, "z: position")["last"][2] == pytest.approx(1.0, **TYPED)  # z_des = 1 m
     # the analysis: Bode (plotly), the L1 numbers, the load map, observability
     tab(page, "Analysis")
     page.wait_for_selector(".js-plotly-plot .main-svg", timeout=60_000)
@@ -129,8 +135,8 @@ def test_mass_slider_changes_the_flight(browser: Browser) -> None:
     assert chart(page, "rotor")["last"][1] < 1.2  # about m g / 4 = 1.05 N in hover
     tab(page, "Vehicle")
     slider_box(page, "mass [kg]").fill("0.6")
-    wait_until(lambda: abs(s.base.m - 0.6) < 1e-9, 30, "the mass change to reach the flight")
-    assert s.flight.truth_now().m == pytest.approx(0.6)
+    wait_until(lambda: s.base.m == pytest.approx(0.6, **TYPED), 30, "the mass change to arrive")
+    assert s.flight.truth_now().m == pytest.approx(0.6, **TYPED)
     expect(page.get_by_text(re.compile(r"m = 0\.600 kg, r_off"))).to_be_visible()
     # the rotors carry the heavier vehicle: about 0.6 x 9.81 / 4 = 1.47 N each
     tab(page, "Plots")
@@ -157,7 +163,11 @@ def test_payload_makes_sigma_hat_move(browser: Browser) -> None:
         lambda: "/quad/payload/clamp" in scene_nodes(page), 30, "the clamp drawn on the vehicle"
     )
     # the L1 blocks estimate the disturbance: sigma_hat moves, in the server and the plot
-    wait_until(lambda: np.max(np.abs(s.flight.l1S[:, 1])) > 0.1, 30, "sigma_hat in the flight")
+    wait_until(
+        lambda: np.max(np.abs(s.flight.controller.kernel.l1_state.sigma_hat)) > 0.1,
+        30,
+        "sigma_hat in the flight",
+    )
     tab(page, "Plots")
     wait_until(
         lambda: max(abs(v) for v in chart(page, "sigma_hat")["mean"][:2]) > max(0.08, 2 * before),
@@ -188,15 +198,15 @@ def test_impossible_values_notify_and_the_flight_continues(browser: Browser) -> 
     tab(page, "L1")
     slider_box(page, "omega_c [rad/s]").fill("-1")
     expect(page.get_by_text("the filter cutoff must be > 0").first).to_be_visible(timeout=30_000)
-    assert s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8)
+    assert s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8, **TYPED)
     # a possible one is applied, and the analysis follows
     slider_box(page, "omega_c [rad/s]").fill("1.5")
     wait_until(
-        lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.5),
+        lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.5, **TYPED),
         30,
         "the new cutoff",
     )
-    assert s.flight.scenario.l1.axes[1].omega_c == pytest.approx(1.5)  # x and y together
+    assert s.flight.scenario.l1.axes[1].omega_c == pytest.approx(1.5, **TYPED)  # x and y
     choose(page, "adaptation law", "piecewise")
     wait_until(
         lambda: s.flight.scenario.l1.axes[0].law == "piecewise", 30, "the piecewise law live"
@@ -206,7 +216,9 @@ def test_impossible_values_notify_and_the_flight_continues(browser: Browser) -> 
     tab(page, "L1")
     page.get_by_role("button", name="Thesis defaults").click()
     wait_until(
-        lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8), 30, "defaults"
+        lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8, **TYPED),
+        30,
+        "defaults",
     )
     assert s.flight.scenario.l1.axes[0].law == "projection"
 
@@ -221,6 +233,8 @@ def test_a_lesson_runs_to_its_table(browser: Browser) -> None:
     choose(page, "lesson", "hover-disturbance")
     expect(page.get_by_text("A mass clamped on in hover").first).to_be_visible()
     expect(page.get_by_text("What you will learn").first).to_be_visible()  # the sheet
+    # before a run the sheet's numbers wait for it
+    expect(page.get_by_text("The baseline settles (after the run) m away").first).to_be_visible()
     page.get_by_label("quick run (short flights)").check()
     page.get_by_role("button", name="Run lesson").click()
     wait_until(lambda: s.lesson is not None, 30, "the lesson to start")
@@ -238,6 +252,11 @@ def test_a_lesson_runs_to_its_table(browser: Browser) -> None:
         expect(page.get_by_role("cell", name=name, exact=True)).to_be_visible()
     expect(page.get_by_role("cell", name="0.233", exact=True)).to_be_visible()  # the thesis's
     assert "thesis [m]" in s.lesson.results
+    # ...and after it the sheet shows this run's numbers
+    steady = (
+        s.lesson.flights["baseline"].result().mean_position_error(5.0, 6.0)
+    )  # 2-6 s: the last quarter
+    expect(page.get_by_text(f"The baseline settles {steady:.2f} m away").first).to_be_visible()
     screenshot(page, "lesson-table.png")
     page.get_by_role("button", name="End lesson").click()
     wait_until(lambda: s.lesson is None and not s.ghosts, 30, "back to the free flight")

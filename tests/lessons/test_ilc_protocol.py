@@ -9,15 +9,14 @@ learns from.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from lab.control.ilc import ILCParams, LiftedILC
 from lab.lessons.experiments import ilc
 from lab.lessons.lesson_file import load_lesson_by_name
-from lab.model.airframe import load_airframe
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
 
-SETTINGS = load_lesson_by_name("ilc").settings
+SETTINGS = load_lesson_by_name("ilc").config
 
 
 def bob() -> SuspendedPayload:
@@ -31,7 +30,8 @@ def first_second_error(framework: str, settle: float) -> float:
     learner = LiftedILC(ilc.models(framework), round(run.duration / 0.05), ILCParams())
     E, track = ilc.fly(framework, run, learner.input_times, learner.output_times,
                        learner.correction, bob(), seed=7)  # fmt: skip
-    assert track.t[0] == 0.0 and track.duration == pytest.approx(run.duration, abs=0.02)
+    # the flight runs 0.01 s past the iteration so that the record covers its last grid time
+    assert track.t[0] == 0.0 and 0.0 <= track.duration - run.duration <= 0.01
     first = learner.output_times <= 1.0
     return float(np.mean(np.linalg.norm(E[first], axis=1)))
 

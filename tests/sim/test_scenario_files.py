@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lab.model.errors import ParameterError
@@ -49,10 +50,12 @@ def test_every_built_in_scenario_flies(name):
 
 def test_a_user_written_scenario_flies_to_its_last_waypoint():
     sc = scenario_from_text(README_EXAMPLE, "mine.toml")
-    assert sc.truth.m == 0.45 and sc.model.m == pytest.approx(0.429)  # truth != model
+    assert sc.truth.m == 0.45 and sc.model.m == 0.429  # truth != model
     res = simulate(sc)
     assert res.completed
-    assert abs(res.final_state[2] - 1.5) < 0.1
+    # at the last waypoint's height: the onboard climb-rate loop integrates the weight the
+    # model does not know away, 3 s after arriving within 1 cm (sensor noise 0.5 mm)
+    assert abs(res.final_state[2] - 1.5) < 0.01
 
 
 @pytest.mark.parametrize(
@@ -69,7 +72,7 @@ def test_a_user_written_scenario_flies_to_its_last_waypoint():
         ("duration = 'ten'\n", "duration", 1, "must be a number"),
         ("duration = nan\n", "duration", 1, "finite"),
         ("duration = 5\ncontroller = 'pid'\n", "controller", 2, "unknown controller"),
-        ("duration = 5\n[vehicle]\nmass = -1\n", "vehicle.m", None, "greater than zero"),
+        ("duration = 5\n[vehicle]\nmass = -1\n", "vehicle.mass", 3, "must be > 0 kg"),
         (
             "duration = 5\n[vehicle]\nJ_cg = [1e-3, 1e-3, 3e-3]\n",
             "vehicle.J",
@@ -88,7 +91,7 @@ def test_a_user_written_scenario_flies_to_its_last_waypoint():
             None,
             "after the end of the flight",
         ),
-        ("duration = 5\n[reference]\ntype = 'spiral'\n", "reference.type", 3, "unknown reference"),
+        ("duration = 5\n[reference]\ntype = 'spiral'\n", "reference.type", 3, "unknown type"),
         ("duration = 5\n[sensor]\nlatency = -0.1\n", "sensor.latency", 3, ">= 0"),
         ("duration = 5\nfoo = = 3\n", "file", 2, "not valid TOML"),
         (  # the second event's duration, not the flight's (line 1)
@@ -168,11 +171,11 @@ def test_each_l1_architecture_flies_from_a_file(controller):
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nomega_c = -1\n', "cutoff"),
+        ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nomega_c = -1\n', "must be > 0 rad/s"),
         ('duration = 4\ncontroller = "l1_velocity"\n[l1]\nm = [1, 2]\n', "list of three"),
         (
             'duration = 4\ncontroller = "l1_position"\n[l1]\nfilter_order = 2\n',
-            "orders are 1 and 3",
+            "must be 1 or 3",
         ),
         ('duration = 4\ncontroller = "l1_attitude"\n[l1]\ngamma = 3\n', "unknown key"),
         ('duration = 4\ncontroller = "baseline"\n[l1]\nGamma = 3\n', "needs an L1 controller"),
@@ -185,8 +188,7 @@ def test_bad_l1_tables_are_named(text, words):
 
 def test_a_lessons_scenario_mistake_names_the_lessons_file_and_line(tmp_path):
     """Inside a lesson the scenario is the [scenario] table: lines count in the lesson file."""
-    from lab.lessons.experiments.common import lesson_scenario
-    from lab.lessons.lesson_file import load_lesson
+    from lab.lessons.lesson_file import LessonFileError, load_lesson
 
     text = (
         '+++\nname = "mine"\ntitle = "Mine"\nexperiment = "compare"\nvariants = ["baseline"]\n'
@@ -195,6 +197,82 @@ def test_a_lessons_scenario_mistake_names_the_lessons_file_and_line(tmp_path):
     path = tmp_path / "mine.md"
     path.write_text(text)
     with pytest.raises(ParameterError) as info:
-        lesson_scenario(load_lesson(path), quick=False)
-    assert isinstance(info.value, ScenarioFileError) and info.value.line == 8
-    assert f"{path} [scenario], line 8: seed = -1" in str(info.value)
+        load_lesson(path)  # refused when read, before anything runs
+    assert isinstance(info.value, LessonFileError) and info.value.line == 8
+    assert f"{path}, line 8: scenario.seed = -1: must be >= 0" in str(info.value)
+
+
+DRAG_FLIGHT = """
+duration = 2.0
+controller = "motors"
+gravity = 0.0
+[vehicle]
+drag_B = [0.2, 0.0, 0.0]
+[initial]
+velocity_B = [1.0, 0.5, 0.0]
+"""
+
+
+def test_a_scenarios_drag_reaches_the_truth_only():
+    """``[vehicle] drag_B`` replaces the airframe's drag on the true vehicle: with no force
+    but drag, u(t) = u0 exp(-d t / m) (CG at the centre, so no torque) and v stays; the
+    controllers' model still has none."""
+    from lab.sim.flight import Flight
+
+    sc = scenario_from_text(DRAG_FLIGHT, "drag.toml")
+    assert sc.truth_drag_B.tolist() == [0.2, 0.0, 0.0]
+    assert load_scenario("hover-step").truth_drag_B.tolist() == [0.25, 0.25, 0.10]  # airframe's
+    flight = Flight(sc, check_hover=False)
+    assert flight.phases[0]["drag"].tolist() == [0.2, 0.0, 0.0]
+    assert flight.model[0]["drag"].tolist() == [0.0, 0.0, 0.0]
+    res = simulate(sc, check_hover=False)
+    expected = np.exp(-0.2 * res.t / sc.truth.m)
+    # RK4 at rate k = d/m: relative error about (k dt)^5 / 120 a step, far below 1e-12
+    np.testing.assert_allclose(res.x[:, 6], expected, rtol=1e-12)
+    np.testing.assert_allclose(res.x[:, 7], 0.5, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("drag", "words"),
+    [
+        ("[0.1, -0.2, 0.0]", "must be >= 0 N/(m/s)"),
+        ("[0.1, 0.2]", "must be a list of 3 numbers"),
+        ("0.1", "must be a list of 3 numbers"),
+        ('["a", 0, 0]', "must be a number in N/(m/s)"),
+    ],
+)
+def test_bad_drag_is_named_with_its_line(drag, words):
+    with pytest.raises(ScenarioFileError) as info:
+        scenario_from_text(f"duration = 2\n[vehicle]\ndrag_B = {drag}\n", "d.toml")
+    assert info.value.line == 3 and "vehicle.drag_B" in str(info.value) and words in str(info.value)
+
+
+def test_the_controllers_model_has_no_drag_key():
+    with pytest.raises(ScenarioFileError, match="model has no drag"):
+        scenario_from_text("duration = 2\n[model]\ndrag_B = [0, 0, 0]\n", "d.toml")
+
+
+def test_a_scenario_flies_its_own_airframe_file(tmp_path):
+    """``airframe = "mine.toml"`` is a file next to the scenario (README, "Airframe files")."""
+    from lab.model.airframe import AIRFRAME_DIR
+
+    text = (AIRFRAME_DIR / "ardrone2.toml").read_text()
+    (tmp_path / "mine.toml").write_text(text.replace("arm_length = 0.19", "arm_length = 0.21"))
+    (tmp_path / "fly.toml").write_text('duration = 1.0\n[vehicle]\nairframe = "mine.toml"\n')
+    sc = load_scenario(tmp_path / "fly.toml")
+    assert sc.airframe.rotor.arm_length == 0.21
+    assert simulate(sc).completed
+    (tmp_path / "mine.toml").write_text(text.replace("[drag]", "[dragg]"))
+    with pytest.raises(ScenarioFileError, match=r"line 3: vehicle\.airframe.*dragg.*unknown key"):
+        load_scenario(tmp_path / "fly.toml")
+
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
+def test_the_readmes_scenario_example_is_a_valid_scenario():
+    """The example of "Writing a scenario" (every documented key) reads as written."""
+    text = README.read_text().split("## Writing a scenario", 1)[1]
+    block = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    sc = scenario_from_text(block, "README.md")
+    assert sc.truth_drag_B.tolist() == [0.25, 0.25, 0.10] and sc.model.m == 0.429

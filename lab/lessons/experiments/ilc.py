@@ -18,6 +18,10 @@ Design (documented here because the thesis leaves it to its reference [44]):
   starts after that hover, so every iteration starts from the same steady hover (an ILC
   needs the same initial state each time) and no iteration includes the moment a payload is
   hung on.
+- **Notes**: the lesson's ``[notes]``, filled from the metrics (``error_m``, ``set_std_m``,
+  ``repeat_mean_m``, ``learned_error_m``, ``increase_m``, ``ratio_it11_it10``, ``settle_s``,
+  ``pendulum.frequency_rad_s`` and ``period_s``, ``l1_omega_c_rad_s``), after the
+  experiment's own per framework.
 - **Experiment**: 10 learning iterations on the nominal vehicle; then the 50 g bob is hung
   on a 55 cm string below the back-left leg (a coupled pendulum, not a rigid mass), and
   (a) learning goes on for 10 more iterations, in 5 sets, and (b) the iteration-10 input is
@@ -30,6 +34,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import control as ct
 import numpy as np
@@ -37,20 +42,19 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from lab.control.architectures import default_axes
-from lab.control.ilc import ILCParams, LiftedILC, l1_reference_model, mean_error, pd_model
+from lab.control.ilc import ILCParams, LiftedILC, mean_error
+from lab.control.ilc_frameworks import FRAMEWORKS
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Replay, ReplayStep, Table, Track
 from lab.lessons.style import color, label, subplots
-from lab.model.airframe import load_airframe
-from lab.model.errors import ParameterError
+from lab.model.dynamics import G_EARTH
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
 from lab.sim.batch import run_jobs
 from lab.sim.events import Hang
 from lab.sim.flight import simulate
 from lab.sim.reference import Path, Reference, Settled
 from lab.sim.scenario import Scenario
-
-FRAMEWORKS = {"pd_ilc": "baseline", "l1_ilc": "l1_velocity"}
 
 
 @dataclass(frozen=True)
@@ -61,13 +65,16 @@ class LearnedReference(Reference):
     times: np.ndarray
     correction: np.ndarray  # (N, 3) at ``times``
 
+    def __post_init__(self) -> None:
+        slopes = np.column_stack([np.gradient(self.correction[:, a], self.times) for a in range(3)])
+        object.__setattr__(self, "_slopes", slopes)
+
     def sample(self, t: np.ndarray) -> np.ndarray:
         out = self.base.sample(t).copy()
         for a in range(3):
             du = self.correction[:, a]
             out[:, a] += np.interp(t, self.times, du, left=0.0, right=du[-1])
-            slope = np.gradient(du, self.times)
-            out[:, 3 + a] += np.interp(t, self.times, slope, left=0.0, right=0.0)
+            out[:, 3 + a] += np.interp(t, self.times, self._slopes[:, a], left=0.0, right=0.0)
         return out
 
 
@@ -78,38 +85,28 @@ class Protocol:
     Attributes:
         goal: the desired trajectory r*_2, on the iteration's clock.
         duration: length of the measured iteration [s].
-        settle: hover at the start point before the iteration's clock starts [s].
+        settle: hover at the start point before the iteration's clock starts [s], >= 0
+            (the lesson's schema checks it; :class:`~lab.sim.reference.Settled` refuses a
+            negative one).
     """
 
     goal: Path
     duration: float
     settle: float
 
-    def __post_init__(self) -> None:
-        s = self.settle
-        if isinstance(s, bool) or not isinstance(s, int | float):
-            raise ParameterError("trajectory.settle", s, "must be a number of seconds")
-        if not math.isfinite(s) or s < 0:
-            raise ParameterError(
-                "trajectory.settle", s, "the hover before each iteration must be >= 0 s"
-            )
+
+def protocol(config: Any) -> Protocol:
+    """The lesson's iteration protocol (its checked front matter, :class:`lab.schema.lesson.ILC`):
+    the figure-eight and the settling hover."""
+    goal, duration = figure_eight(config.trajectory)
+    return Protocol(goal, duration, config.trajectory.settle)
 
 
-def protocol(settings: dict) -> Protocol:
-    """The lesson's iteration protocol: the figure-eight and the settling hover."""
-    goal, duration = figure_eight(settings)
-    return Protocol(goal, duration, settings.get("trajectory", {}).get("settle", 10.0))
-
-
-def figure_eight(settings: dict) -> tuple[Path, float]:
+def figure_eight(tr: Any) -> tuple[Path, float]:
     """The desired trajectory r*_2 and the flight duration [s]."""
-    tr = settings.get("trajectory", {})
-    duration = float(tr.get("duration", 16.0))
-    lead = float(tr.get("lead_in", 2.0))
-    ramp = float(tr.get("ramp", 2.0))
-    period = float(tr.get("period", 10.0))
-    amp = np.array(tr.get("amplitude", [1.0, 0.6, 0.3]), dtype=float)
-    centre = np.array(tr.get("centre", [0.0, 0.0, 1.5]), dtype=float)
+    duration, lead, ramp, period = tr.duration, tr.lead_in, tr.ramp, tr.period
+    amp = np.array(tr.amplitude, dtype=float)
+    centre = np.array(tr.centre, dtype=float)
     t = np.arange(0.0, duration + 1e-9, 0.02)
     end = duration - 1.0
 
@@ -127,15 +124,7 @@ def figure_eight(settings: dict) -> tuple[Path, float]:
 
 def models(framework: str) -> list[ct.TransferFunction]:
     """The lifted-model transfer functions per axis (see the module docstring)."""
-    if framework == "l1_ilc":
-        axes = default_axes("velocity")
-        K = (0.5, 0.5, 0.35)
-        return [
-            l1_reference_model(a.m, k, a.omega_c, a.filter_order, velocity_feedforward=True)
-            for a, k in zip(axes, K, strict=True)
-        ]
-    k_z = 1.0 / 0.7**2  # eq. 7.6: climb-rate command (z_des - z) / tau_z^2
-    return [pd_model(0.7, 0.707), pd_model(0.7, 0.707), ct.tf([k_z], [1.0, k_z])]
+    return list(FRAMEWORKS[framework]().models)
 
 
 def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray,
@@ -150,7 +139,7 @@ def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray
     events = (Hang(0.0, pendulum),) if pendulum is not None else ()
     sc = Scenario(
         name=f"ilc-{framework}",
-        controller=FRAMEWORKS[framework],
+        controller=FRAMEWORKS[framework]().controller,
         reference=ref,
         duration=run.settle + run.duration + 0.01,  # the record covers the last grid time
         seed=seed,
@@ -210,23 +199,25 @@ def _set_job(framework: str, run: Protocol, ilc: LiftedILC, iterations: int,
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    st = lesson.settings
-    run = protocol(st)
-    n_it = int(st.get("quick_iterations", 3) if quick else st.get("iterations", 10))
-    n_sets = int(st.get("quick_sets", 2) if quick else st.get("sets", 5))
-    params = ILCParams(**st.get("ilc", {}))
+    st, cfg = lesson.settings, lesson.config
+    run = protocol(cfg)
+    n_it = cfg.quick_iterations if quick else cfg.iterations
+    n_sets = cfg.quick_sets if quick else cfg.sets
+    params = ILCParams(**cfg.ilc.model_dump())
     N = round(run.duration / params.Ts)
-    pend_cfg = st.get("pendulum", {})
-    leg = load_airframe().leg(pend_cfg.get("leg", "back_left"))
-    swings = np.linspace(0.05, float(pend_cfg.get("swing_max", 0.25)), n_sets)
+    pend = cfg.pendulum
+    leg = load_airframe().leg(pend.leg)
+    swings = np.linspace(0.05, pend.swing_max, n_sets)
 
     def bob(i: int) -> SuspendedPayload:
         return SuspendedPayload(
-            float(pend_cfg.get("mass", 0.05)), float(pend_cfg.get("length", 0.55)), leg,
+            pend.mass, pend.length, leg,
             swing=float(swings[i]), azimuth=1.3 * i, name="pendulum",
         )  # fmt: skip
 
-    prior = bool(st.get("initial_input_from_model", True))
+    #: the bob's small-swing frequency below a vehicle at rest, sqrt(g / length) [rad/s]
+    w_bob = math.sqrt(G_EARTH / pend.length)
+    prior = cfg.initial_input_from_model
     # phase A: learn on the nominal vehicle (both frameworks in parallel)
     fresh = {fw: LiftedILC(models(fw), N, params) for fw in FRAMEWORKS}
     phase_a = run_jobs(
@@ -297,6 +288,11 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "iterations": n_it,
         "sets": n_sets,
         "ratio_it11_it10": {fw: error_m[fw][n_it] / error_m[fw][n_it - 1] for fw in FRAMEWORKS},
+        "learned_error_m": {fw: error_m[fw][n_it - 1] for fw in FRAMEWORKS},
+        "increase_m": {fw: error_m[fw][n_it] - error_m[fw][n_it - 1] for fw in FRAMEWORKS},
+        "settle_s": float(run.settle),
+        "pendulum": {"frequency_rad_s": w_bob, "period_s": 2.0 * math.pi / w_bob},
+        "l1_omega_c_rad_s": default_axes("velocity")[0].omega_c,
     }
     for fw in FRAMEWORKS:
         e = error_m[fw]
@@ -306,19 +302,6 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             f"{e[n_it] - e[n_it - 1]:+.3f} m); replaying the learned input: "
             f"{out.metrics['repeat_mean_m'][fw]:.3f} m"
         )
-    out.notes.append(
-        "Where the lab differs from the thesis: the simulated loop repeats itself far better "
-        "than a real flight (no gusts, no battery sag, clean motion capture), so both "
-        "frameworks learn down to about a centimetre, well below the thesis's 0.09-0.13 m. "
-        "Against that floor even the L1-ILC's small increase is a large ratio; compare the "
-        "absolute increases instead. What remains of it comes from the bob swinging as the "
-        "vehicle accelerates along the figure-eight (period about 1.5 s, 4.2 rad/s, above "
-        "the L1 filter's bandwidth) and from the last of the hang's z sag, which the 10 s "
-        "settling hover has mostly but not entirely removed. The spread between sets is tiny "
-        "for both: the sets differ only in their sensor noise and in the size and direction "
-        "of the bob's initial swing, which the hover has mostly damped, and nothing else in "
-        "the simulation changes from flight to flight."
-    )
     out.replay = _replay(learned, later, error_m, n_it)
     out.figures["learning"] = _plot_learning(error_m, n_it)
     out.figures["sets_continue"] = _plot_sets(

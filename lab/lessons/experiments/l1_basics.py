@@ -37,13 +37,10 @@ from matplotlib.figure import Figure
 
 from lab.control.architectures import default_axes
 from lab.control.l1 import (
-    L1S_SIGMA,
-    L1S_SIZE,
-    L1S_YHAT,
-    L1S_YTILDE,
     L1AxisParams,
     l1_axis_step,
     max_stable_gamma,
+    new_l1_state,
     pack_l1_axis,
 )
 from lab.lessons.lesson_file import Lesson
@@ -70,22 +67,21 @@ class Setup:
 
 
 def setup_from(lesson: Lesson, quick: bool) -> Setup:
-    s = lesson.settings
-    duration = float(s.get("duration", 16.0))
+    c = lesson.config
+    duration = c.duration
     scale = 1.0
-    if quick and "quick_duration" in s:
-        scale = float(s["quick_duration"]) / duration
-        duration = float(s["quick_duration"])
-    pole = s.get("plant_pole")
+    if quick and c.quick_duration is not None:
+        scale = c.quick_duration / duration
+        duration = c.quick_duration
     return Setup(
-        T=1.0 / float(s.get("rate", 70.0)),
+        T=1.0 / c.rate,
         duration=duration,
-        r_step_t=float(s.get("r_step_t", 1.0)) * scale,
-        sigma=float(s.get("sigma", 0.8)),
-        sigma_t=float(s.get("sigma_t", 6.0)) * scale,
-        noise_std=float(s.get("noise_std", 0.005)),
-        seed=int(s.get("seed", 0)),
-        plant_pole=None if pole is None else float(pole),
+        r_step_t=c.r_step_t * scale,
+        sigma=c.sigma,
+        sigma_t=c.sigma_t * scale,
+        noise_std=c.noise_std,
+        seed=c.seed,
+        plant_pole=c.plant_pole,
     )
 
 
@@ -93,7 +89,7 @@ def fly_axis(p: L1AxisParams, su: Setup, noisy: bool) -> np.ndarray:
     """One axis against y = a/(s+a) (u + sigma), exact ZOH; columns :data:`COLS`."""
     a = p.m if su.plant_pole is None else su.plant_pole
     phi = math.exp(-a * su.T)
-    P, S = pack_l1_axis(p, su.T), np.zeros(L1S_SIZE)
+    P, S = pack_l1_axis(p, su.T), new_l1_state(1)[0]
     n = round(su.duration / su.T)
     rng = np.random.default_rng(su.seed)
     noise = rng.standard_normal(n) * su.noise_std if noisy else np.zeros(n)
@@ -104,7 +100,7 @@ def fly_axis(p: L1AxisParams, su: Setup, noisy: bool) -> np.ndarray:
         r = 1.0 if t >= su.r_step_t - 1e-12 else 0.0
         sig = su.sigma if t >= su.sigma_t - 1e-12 else 0.0
         u = l1_axis_step(P, S, r, y + noise[k])
-        out[k] = t, r, sig, y, u, S[L1S_SIGMA], S[L1S_YHAT], S[L1S_YTILDE]
+        out[k] = t, r, sig, y, u, S["sigma_hat"], S["y_hat"], S["y_tilde"]
         y = phi * y + (1.0 - phi) * (u + sig)
     return out
 
@@ -247,13 +243,11 @@ def figure_sweep(
 
 # ------------------------------------------------------------------ run
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    s = lesson.settings
+    c = lesson.config
     su = setup_from(lesson, quick)
     base = default_axes("velocity")[0]
     out = LessonResult(lesson.name, lesson.title, quick=quick)
-    zoom = float(s.get("zoom", 1.0))
-    gammas = [float(v) for v in s.get("gammas", [100.0, 1000.0, 5000.0])]
-    cutoffs = [float(v) for v in s.get("cutoffs", [0.6, 1.8, 5.4])]
+    zoom, gammas, cutoffs = c.zoom, list(c.gammas), list(c.cutoffs)
     g_max = max_stable_gamma(base.m, su.T)
     sweeps: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {"Gamma": {}, "omega_c": {}}
     metrics: dict[str, dict[str, dict]] = {"Gamma": {}, "omega_c": {}}
@@ -324,7 +318,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     mc = metrics["omega_c"]
     out.notes.append(
         "Gamma: against the ideal plant the estimation error obeys s^2 + m s + Gamma m = 0 "
-        "(the projection law with m P = 1, thesis-notes item 2), so Gamma sets how fast "
+        "(the projection law with m P = 1, docs/thesis-errata.md §2), so Gamma sets how fast "
         "sigma_hat rings (sqrt(Gamma m)), not how fast the ringing dies out (the real part is "
         f"m/2 = {base.m / 2:g} 1/s): sigma_hat settles in "
         + ", ".join(f"{v['sigma_hat_settling_s']:.2f} s" for v in mg.values())

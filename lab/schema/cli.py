@@ -1,0 +1,279 @@
+"""The schema of the ``l1lab`` command line: each command's options, typed and bounded.
+
+argparse reads the words; these models check them (a number where one goes, a port in
+range, an address this machine has, an output path that can be written, a bounded number
+of repeats) before anything runs. An option's mistake names the option (``--repeats``).
+"""
+
+from __future__ import annotations
+
+import socket
+from pathlib import Path
+from typing import Annotated, Any, ClassVar
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+from pydantic_core import PydanticCustomError
+
+from lab.model.errors import ParameterError
+from lab.output import check_file, check_folder
+from lab.schema.controllers import SPEC_FORM, BlockName, refusal
+from lab.schema.problems import Doc, problems_from
+
+#: options come as text: "5" is five here (lax), but unknown options are refused
+OPTIONS = ConfigDict(strict=False, extra="forbid", frozen=True, populate_by_name=True)
+
+#: largest ``bench --repeats``: a repeat flies a 20 s flight with the velocity L1 and one
+#: with the baseline, 0.083 s each measured (scripts/measure-limits, "bench-repeat"), and
+#: every third repeat one with a plug-in controller (0.1 to 0.22 s at the README's 90 to
+#: 200 times real time); the other figures are measured a fixed number of times: 1000
+#: repeats add about 4 minutes
+REPEATS_MAX = 1000
+#: most ``serve --max-browsers``: 30 browsers fly in real time on two cores (README), and
+#: each costs a flight and a display
+MAX_BROWSERS_MAX = 1000
+
+
+def _output(option: str) -> Any:
+    def check(path: str | None) -> str | None:
+        try:
+            check_file(option, path)
+        except ParameterError as exc:
+            raise PydanticCustomError("output", exc.reason) from None
+        return path
+
+    return AfterValidator(check)
+
+
+def bindable(host: str) -> str:
+    """``host`` if this machine can listen on it (tried with a socket on a free port)."""
+    try:
+        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)
+    except (OSError, UnicodeError) as exc:
+        raise PydanticCustomError(
+            "host",
+            "not an address of this machine ({why})",
+            {"why": getattr(exc, "strerror", None) or str(exc)},
+        ) from None
+    family, kind, proto, _, address = infos[0]
+    try:
+        with socket.socket(family, kind, proto) as s:
+            s.bind(address)
+    except OSError as exc:
+        raise PydanticCustomError(
+            "host",
+            "this machine cannot listen on it ({why}); use 127.0.0.1, 0.0.0.0 or an address it has",
+            {"why": exc.strerror or str(exc)},
+        ) from None
+    return host
+
+
+def _controller(value: str | None) -> str | None:
+    """A built-in controller, or a controller class ``FILE.py:ClassName``, or (for the
+    adaptation-law exercise) an L1 axis block ``FILE.py[:ClassName]``: a file's made
+    absolute from the working folder once it loads (what it must be is the target's to say)."""
+    from lab.control.exercise import block_spec
+    from lab.sim.scenario import resolve_controller
+
+    if value is None:
+        return None
+    try:
+        return resolve_controller(value)
+    except ParameterError as exc:
+        try:
+            return block_spec(value)
+        except ParameterError as block_exc:
+            raise refusal(block_exc if value.endswith(".py") else exc) from None
+
+
+def _controllers(folder: str | None) -> str | None:
+    """A folder whose ``*.py`` files load, with the controller classes they define."""
+    from lab.control.plugins import discover
+
+    if folder is not None:
+        try:
+            discover(folder)
+        except ParameterError as exc:
+            raise refusal(exc) from None
+    return folder
+
+
+def _origins(texts: list[str]) -> list[str]:
+    """Websocket origins "scheme://host[:port]", normalised (:func:`lab.app.gate.parse_origin`)."""
+    from lab.app.gate import parse_origin
+
+    try:
+        return [parse_origin(t) for t in texts]
+    except ParameterError as exc:
+        raise refusal(exc) from None
+
+
+def _new_file(name: str) -> str:
+    """The name of a template to write: a Python name whose file does not exist yet."""
+    from lab.control.exercise import template
+
+    try:
+        file, _ = template(name)
+        if Path(file).exists():
+            raise ParameterError("NAME", name, f"{file} exists already; choose another name")
+        check_file("NAME", file)
+    except ParameterError as exc:
+        raise refusal(exc) from None
+    return name
+
+
+def _out_folder(option: str) -> Any:
+    def check(path: str | None) -> str | None:
+        try:
+            if path is not None:
+                check_folder(option, path)
+        except ParameterError as exc:
+            raise PydanticCustomError("output", "{why}", {"why": exc.reason}) from None
+        return path
+
+    return AfterValidator(check)
+
+
+OutFile = Annotated[str | None, Doc(expects="a file path")]
+
+
+class RunOptions(BaseModel):
+    """``l1lab run TARGET``: fly a scenario or run a lesson."""
+
+    model_config = OPTIONS
+    target: Annotated[
+        str, Field(min_length=1, description="lesson or scenario name, or a .md / .toml file")
+    ]
+    out: Annotated[str | None, Field(description="lesson output folder (default out/NAME)")] = None
+    quick: Annotated[bool, Field(description="a shortened lesson run")] = False
+    scheduler: Annotated[
+        str | None, Field(min_length=1, description="a Dask scheduler for a lesson's sweeps")
+    ] = None
+    json_path: Annotated[
+        OutFile,
+        _output("--json"),
+        Field(alias="json", description="write the result summary as JSON"),
+    ] = None
+    csv: Annotated[OutFile, _output("--csv"), Field(description="write the time series as CSV")] = (
+        None
+    )
+    series: Annotated[bool, Field(description="include the time series in --json")] = False
+    controller: Annotated[
+        str | None,
+        AfterValidator(_controller),
+        Field(
+            description="fly this controller (a scenario), fly it too (a compare lesson) or "
+            "grade it (the adaptation-law exercise: an L1 axis block FILE.py)"
+        ),
+        Doc(
+            expects=f"a built-in controller's name, a controller class {SPEC_FORM} or an L1 "
+            'axis block "path/to/file.py" (relative to the working folder)'
+        ),
+    ] = None
+
+
+class ServeOptions(BaseModel):
+    """``l1lab serve``: the browser lab."""
+
+    model_config = OPTIONS
+    host: Annotated[
+        str, AfterValidator(bindable), Field(description="address to bind (0.0.0.0 for a class)")
+    ] = "127.0.0.1"
+    port: Annotated[
+        int, Field(ge=0, le=65535, description="TCP port (0: any free port)"),
+        Doc(why="a TCP port is 1 to 65535, or 0: any free port"),
+    ] = 8080  # fmt: skip
+    lesson: Annotated[str | None, Field(description="preselect a lesson in every browser")] = None
+    presenter: Annotated[bool, Field(description="every browser follows one shared flight")] = False
+    controllers: Annotated[
+        str | None,
+        AfterValidator(_controllers),
+        Field(description="offer the controller classes of DIR/*.py in every browser"),
+        Doc(expects="a folder of controller files"),
+    ] = None
+    allow_origin: Annotated[
+        list[str],
+        AfterValidator(_origins),
+        Field(description="also accept browsers whose page comes from these origins"),
+        Doc(expects="origins like http://host:8080"),
+    ] = []
+    max_browsers: Annotated[
+        int | None,
+        Field(
+            ge=1,
+            le=MAX_BROWSERS_MAX,
+            description="browsers served at once; past it a page says the lab is full",
+        ),
+        Doc(why="each browser flies its own flight on the lab's cores"),
+    ] = None
+
+
+class BenchOptions(BaseModel):
+    """``l1lab bench``: simulated seconds per wall second."""
+
+    model_config = OPTIONS
+    repeats: Annotated[
+        int | None,
+        Field(ge=1, le=REPEATS_MAX, description="flights per figure (default 15, 3 with --quick)"),
+        Doc(why="each repeat is a flight of 20 s"),
+    ] = None
+    quick: Annotated[bool, Field(description="a short run (CI)")] = False
+    json_path: Annotated[
+        OutFile, _output("--json"), Field(alias="json", description="write the figures as JSON")
+    ] = None
+
+
+class NewControllerOptions(BaseModel):
+    """``l1lab new-controller NAME``: the adaptation-law exercise's template."""
+
+    model_config = OPTIONS
+    positional: ClassVar[dict[str, str]] = {"name": "NAME"}
+    name: Annotated[
+        str,
+        AfterValidator(_new_file),
+        Field(min_length=1, description="the file NAME.py to write"),
+        Doc(expects="a Python name (letters, digits, _), in a folder or not: my_l1, labs/my_l1"),
+    ]
+
+
+class CheckOptions(BaseModel):
+    """``l1lab check FILE.py``: grade an L1 axis block against the lab's, then fly both."""
+
+    model_config = OPTIONS
+    positional: ClassVar[dict[str, str]] = {"file": "FILE.py"}
+    file: Annotated[BlockName, Field(description="the block (relative to the working folder)")]
+    quick: Annotated[bool, Field(description="a shorter flight")] = False
+    out: Annotated[
+        str | None,
+        _out_folder("--out"),
+        Field(description="write the figures and CSV here"),
+        Doc(expects="a folder path"),
+    ] = None
+
+
+class ListOptions(BaseModel):
+    """``l1lab list``: the lessons and the built-in scenarios."""
+
+    model_config = OPTIONS
+
+
+COMMANDS: dict[str, type[BaseModel]] = {
+    "run": RunOptions, "list": ListOptions, "serve": ServeOptions, "bench": BenchOptions,
+    "new-controller": NewControllerOptions, "check": CheckOptions,
+}  # fmt: skip
+
+
+def options(command: str, given: dict[str, Any]) -> BaseModel:
+    """The checked options of ``command``.
+
+    Raises:
+        ParameterError: naming the first wrong option (``--repeats = '0': must be >= 1``).
+    """
+    model = COMMANDS[command]
+    try:
+        return model.model_validate(given)
+    except ValidationError as exc:
+        first = problems_from(exc, model)[0]
+        name = str(first.loc[0]) if first.loc else command
+        positional = {"target": "target", **getattr(model, "positional", {})}
+        option = positional.get(name) or "--" + name.replace("_", "-")
+        raise ParameterError(option, given.get(name, first.value), first.reason) from None
