@@ -49,6 +49,7 @@ from lab.lessons.style import color, label, subplots
 from lab.model.airframe import load_airframe
 from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
+from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.batch import run_jobs
 from lab.sim.events import Hang
@@ -102,6 +103,24 @@ class Protocol:
             )
 
 
+#: sensor-noise seed of the first learning iteration on the nominal vehicle (iteration j
+#: flies with LEARNING_SEED + j - 1)
+LEARNING_SEED = 1000
+#: the initial swing of the first set's bob [rad]
+FIRST_SWING = 0.05
+
+
+def lesson_bob(
+    settings: dict, swing: float = FIRST_SWING, azimuth: float = 0.0
+) -> SuspendedPayload:
+    """The bob of the lesson's ``[pendulum]`` table, hung with an initial ``swing`` [rad] in
+    the inertial direction ``azimuth`` [rad]."""
+    cfg = settings.get("pendulum", {})
+    leg = load_airframe().leg(cfg.get("leg", "back_left"))
+    mass, length = float(cfg.get("mass", 0.05)), float(cfg.get("length", 0.55))
+    return SuspendedPayload(mass, length, leg, swing=swing, azimuth=azimuth, name="pendulum")
+
+
 def protocol(settings: dict) -> Protocol:
     """The lesson's iteration protocol: the figure-eight and the settling hover."""
     goal, duration = figure_eight(settings)
@@ -139,10 +158,13 @@ def models(framework: str) -> list[ct.TransferFunction]:
 
 def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray,
         correction: np.ndarray, pendulum: SuspendedPayload | None,
-        seed: int) -> tuple[np.ndarray, Track]:  # fmt: skip
+        seed: int, truth: MassProperties | None = None) -> tuple[np.ndarray, Track]:  # fmt: skip
     """One iteration: hover with the payload (if any) for ``run.settle``, then fly
     r*_2 + correction; return E = y_2 - r*_2 on the output grid (y_2 the measured position,
-    on the iteration's clock), and the iteration's track (for the browser's replay)."""
+    on the iteration's clock), and the iteration's track (for the browser's replay).
+
+    ``truth`` is the vehicle flown (default: the nominal airframe); the controllers' model
+    stays the nominal vehicle either way."""
     # the hover is at the goal's start: the correction starts to act when the clock does
     ref = Settled(LearnedReference(run.goal, grid_in, correction), run.settle,
                   hover=tuple(run.goal.initial_position()))  # fmt: skip
@@ -154,6 +176,7 @@ def fly(framework: str, run: Protocol, grid_in: np.ndarray, grid_out: np.ndarray
         duration=run.settle + run.duration + 0.01,  # the record covers the last grid time
         seed=seed,
         events=events,
+        truth_mass=truth,
     )
     res = simulate(sc)
     if not res.completed:
@@ -216,14 +239,10 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     params = ILCParams(**st.get("ilc", {}))
     N = round(run.duration / params.Ts)
     pend_cfg = st.get("pendulum", {})
-    leg = load_airframe().leg(pend_cfg.get("leg", "back_left"))
-    swings = np.linspace(0.05, float(pend_cfg.get("swing_max", 0.25)), n_sets)
+    swings = np.linspace(FIRST_SWING, float(pend_cfg.get("swing_max", 0.25)), n_sets)
 
     def bob(i: int) -> SuspendedPayload:
-        return SuspendedPayload(
-            float(pend_cfg.get("mass", 0.05)), float(pend_cfg.get("length", 0.55)), leg,
-            swing=float(swings[i]), azimuth=1.3 * i, name="pendulum",
-        )  # fmt: skip
+        return lesson_bob(st, float(swings[i]), azimuth=1.3 * i)
 
     #: the bob's small-swing frequency below a vehicle at rest, sqrt(g / length) [rad/s]
     w_bob = math.sqrt(G_EARTH / float(pend_cfg.get("length", 0.55)))
@@ -232,7 +251,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     fresh = {fw: LiftedILC(models(fw), N, params) for fw in FRAMEWORKS}
     phase_a = run_jobs(
         learn,
-        [(fw, run, fresh[fw], n_it, None, 1000, True, prior) for fw in FRAMEWORKS],
+        [(fw, run, fresh[fw], n_it, None, LEARNING_SEED, True, prior) for fw in FRAMEWORKS],
         progress=f"{lesson.name}: learning",
     )
     learned = {fw: r for fw, r in zip(FRAMEWORKS, phase_a, strict=True)}
