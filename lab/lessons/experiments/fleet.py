@@ -1,0 +1,199 @@
+"""A fleet of vehicles that differ from the nominal one: what each is, and how far it is.
+
+A lesson lists its fleet as data, each vehicle as changes to the nominal airframe::
+
+    [[fleet]]
+    name = "heavy, CG aft-right"
+    mass_change = 0.15           # relative change of the mass [-]: +15 %
+    r_off = [-0.02, -0.01, 0.0]  # m, CG offset from the geometric centre, body frame
+    inertia_change = 0.15        # relative change of the moments of inertia about the CG [-]
+                                 # (one number, or three: Ixx, Iyy, Izz)
+    pendulum = true              # the lesson's bob hangs below its leg from the start
+
+Every vehicle is checked when the fleet is read: it must be a real rigid body and it must be
+able to hover with what it carries (the rotor forces of eq. 4.48 within their limits), or
+the lesson is refused with the vehicle's name and the reason.
+
+**Distance from the nominal vehicle** (dimensionless), one number to sort a fleet by::
+
+    d = sqrt( (dm / m_0)^2 + (|dr| / l)^2 + (|dJ|_F / |J_0|_F)^2 )
+
+``dm`` the change of the mass the rotors carry (the bob included), ``dr`` the shift of the
+centre of that load (the bob counted as its weight at the leg, where the string pulls on
+the airframe at rest), ``l`` the arm length (a CG offset of one arm length is as far as a
+doubled mass), and ``dJ`` the change of the airframe's inertia about its CG (Frobenius
+norm; the bob on its string does not turn with the airframe). It measures how different a
+vehicle is, not how much that difference matters to a controller: that is what the lesson
+measures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lab.model.airframe import Airframe
+from lab.model.equilibrium import require_hover
+from lab.model.errors import ParameterError
+from lab.model.mass_properties import MassProperties, RigidPayload
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.scenario import TruthPhase
+
+#: the keys of one vehicle of a fleet
+VEHICLE_KEYS = ("name", "mass_change", "r_off", "inertia_change", "pendulum")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """One vehicle of a fleet, as changes to the nominal airframe.
+
+    Attributes:
+        name: a label for tables and figures.
+        mass_change: relative change of the airframe's mass [-] (0.1: 10 % heavier).
+        r_off: CG offset from the geometric centre O_B, body frame [m].
+        inertia_change: relative change of the moment of inertia about the CG on each body
+            axis (Ixx, Iyy, Izz) [-].
+        pendulum: whether the lesson's bob hangs below its leg.
+    """
+
+    name: str
+    mass_change: float = 0.0
+    r_off: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia_change: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pendulum: bool = False
+
+    def mass_properties(self, airframe: Airframe) -> MassProperties:
+        """The airframe's true mass properties (without the bob)."""
+        nominal = airframe.mass
+        # S J_cg S with S = diag(sqrt(1 + change)): each moment on a body axis times
+        # (1 + change), the matrix still symmetric and positive definite
+        s = np.sqrt(1.0 + np.array(self.inertia_change))
+        J_cg = s[:, None] * nominal.J_cg * s[None, :]
+        return MassProperties.from_cg_inertia(
+            nominal.m * (1.0 + self.mass_change), np.array(self.r_off), J_cg
+        )
+
+    def bob(self, bob: SuspendedPayload) -> SuspendedPayload | None:
+        """The lesson's bob if this vehicle carries it, else None."""
+        return bob if self.pendulum else None
+
+    def load(self, airframe: Airframe, bob: SuspendedPayload) -> MassProperties:
+        """What the rotors carry at rest: the airframe, and the bob's weight at its leg
+        (where the string pulls). Its mass and CG are the load's; its inertia means nothing
+        for a bob on a string."""
+        body = self.mass_properties(airframe)
+        if not self.pendulum:
+            return body
+        return body.with_payload(RigidPayload(bob.mass, bob.attach_B, name=bob.name))
+
+    def changes(self) -> tuple[str, ...]:
+        """Which of ``mass_change``, ``r_off``, ``inertia_change``, ``pendulum`` differ from
+        the nominal vehicle."""
+        differs = {
+            "mass_change": self.mass_change != 0.0,
+            "r_off": any(r != 0.0 for r in self.r_off),
+            "inertia_change": any(c != 0.0 for c in self.inertia_change),
+            "pendulum": self.pendulum,
+        }
+        return tuple(k for k, v in differs.items() if v)
+
+    def distance(self, airframe: Airframe, bob: SuspendedPayload) -> float:
+        """The distance ``d`` of the module docstring from the nominal vehicle [-]."""
+        nominal = airframe.mass
+        body = self.mass_properties(airframe)
+        load = self.load(airframe, bob)
+        dm = (load.m - nominal.m) / nominal.m
+        dr = float(np.linalg.norm(load.r_off - nominal.r_off)) / airframe.rotor.arm_length
+        dJ = float(np.linalg.norm(body.J_cg - nominal.J_cg) / np.linalg.norm(nominal.J_cg))
+        return math.sqrt(dm * dm + dr * dr + dJ * dJ)
+
+    def describe(self, airframe: Airframe, bob: SuspendedPayload) -> dict[str, Any]:
+        """What a result reports about the vehicle."""
+        body = self.mass_properties(airframe)
+        return {
+            "name": self.name,
+            "mass_kg": body.m,
+            "mass_change": self.mass_change,
+            "r_off_m": list(self.r_off),
+            "inertia_change": list(self.inertia_change),
+            "J_cg_kg_m2": np.diag(body.J_cg).tolist(),
+            "pendulum": self.pendulum,
+            "changes": list(self.changes()),
+            "distance": self.distance(airframe, bob),
+        }
+
+
+def _number(where: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ParameterError(where, value, "must be a finite number")
+    return float(value)
+
+
+def _triple(where: str, value: object, unit: str) -> tuple[float, float, float]:
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        value = [value] * 3
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ParameterError(where, value, f"must be one number or three [{unit}]")
+    x, y, z = (_number(where, v) for v in value)
+    return x, y, z
+
+
+def vehicle(item: object, where: str) -> Vehicle:
+    """One vehicle from its table; ``where`` names it in messages ("fleet[3]").
+
+    Raises:
+        ParameterError: an unknown key or an impossible value (a mass or moment that is no
+            longer positive).
+    """
+    if not isinstance(item, dict):
+        raise ParameterError(where, item, f"must be a table with keys {', '.join(VEHICLE_KEYS)}")
+    extra = sorted(set(item) - set(VEHICLE_KEYS))
+    if extra:
+        keys = ", ".join(VEHICLE_KEYS)
+        raise ParameterError(where, extra, f"unknown key(s); a vehicle has {keys}")
+    name = item.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise ParameterError(f"{where}.name", name, "every vehicle needs a name")
+    where = f"{where} ({name})"
+    dm = _number(f"{where}.mass_change", item.get("mass_change", 0.0))
+    if dm <= -1.0:
+        raise ParameterError(f"{where}.mass_change", dm, "must be > -1: the mass must stay > 0")
+    dJ = _triple(f"{where}.inertia_change", item.get("inertia_change", 0.0), "-")
+    if min(dJ) <= -1.0:
+        raise ParameterError(
+            f"{where}.inertia_change", list(dJ), "each must be > -1: a moment must stay > 0"
+        )
+    r = _triple(f"{where}.r_off", item.get("r_off", [0.0, 0.0, 0.0]), "m")
+    pendulum = item.get("pendulum", False)
+    if not isinstance(pendulum, bool):
+        raise ParameterError(f"{where}.pendulum", pendulum, "must be true or false")
+    return Vehicle(name.strip(), dm, r, dJ, pendulum)
+
+
+def read_fleet(items: object, airframe: Airframe, bob: SuspendedPayload,
+               where: str = "fleet") -> tuple[Vehicle, ...]:  # fmt: skip
+    """The fleet of a lesson's ``[[fleet]]`` list, every vehicle checked.
+
+    Raises:
+        ParameterError: an empty list, a repeated name, a vehicle that is no rigid body or
+            cannot hover with what it carries (naming the vehicle and why).
+    """
+    if not isinstance(items, list) or not items:
+        raise ParameterError(where, items, "must list at least one vehicle ([[fleet]] tables)")
+    fleet, names = [], set()
+    for i, item in enumerate(items):
+        v = vehicle(item, f"{where}[{i}]")
+        if v.name in names:
+            raise ParameterError(f"{where}[{i}].name", v.name, "two vehicles have this name")
+        names.add(v.name)
+        try:
+            body = v.mass_properties(airframe)
+            phase = TruthPhase(0.0, body, (), v.bob(bob))
+            require_hover(phase.hover_equivalent(), airframe.rotor)
+        except ParameterError as exc:
+            raise ParameterError(f"{where}[{i}] ({v.name})", exc.value, exc.reason) from None
+        fleet.append(v)
+    return tuple(fleet)
