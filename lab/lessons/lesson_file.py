@@ -46,6 +46,7 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
         "quick_sets", "sets", "trajectory",
     ),
     "tuning-contour": ("beyond", "grid", "quick_duration", "scenario", "window"),
+    "shared-trajectory": ("fleet", "learn_from", "works_below"),
     "adaptation-law": ("controller", "quick_duration", "scenario", "stress_offset", "window"),
     "tuning-guideline": (
         "L", "condition_points", "condition_range", "cutoffs", "designs", "onset_cutoffs",

@@ -12,6 +12,7 @@ from lab.lessons.experiments import ilc
 from lab.lessons.experiments.fleet import Vehicle, read_fleet
 from lab.lessons.lesson_file import load_lesson
 from lab.model.airframe import load_airframe
+from lab.model.equilibrium import hover_trim
 from lab.model.errors import ParameterError
 
 AF = load_airframe()
@@ -95,3 +96,25 @@ def test_an_empty_fleet_or_a_repeated_name_is_refused():
         read_fleet([], AF, BOB)
     with pytest.raises(ParameterError, match="two vehicles have this name"):
         read_fleet([{"name": "a"}, {"name": "a", "mass_change": 0.1}], AF, BOB)
+
+
+def test_the_lessons_fleet_spans_the_changes_it_should_and_every_vehicle_hovers():
+    """At least 12 vehicles, from 10 % lighter to 25 % heavier, CG offsets up to 3 cm, other
+    inertias, some with the bob; every one can hover with what it carries (eq. 4.48, the
+    rotor forces within their limits, checked here on their own); the list is fixed."""
+    items = load_lesson("shared-trajectory").settings["fleet"]
+    fleet = read_fleet(items, AF, BOB)
+    assert fleet == read_fleet(items, AF, BOB)  # a fixed list: the same fleet every time
+    assert len(fleet) >= 12
+    changes = [v.mass_change for v in fleet]
+    assert min(changes) == pytest.approx(-0.10) and max(changes) == pytest.approx(0.25)
+    offsets = [float(np.linalg.norm(v.r_off)) for v in fleet]
+    assert 0.029 <= max(offsets) <= 0.03 + 1e-12
+    assert any(v.changes() == ("inertia_change",) for v in fleet)
+    assert 0 < sum(v.pendulum for v in fleet) < len(fleet)
+    assert fleet[0].changes() == ()  # the nominal vehicle flies too
+    for v in fleet:
+        load = v.mass_properties(AF)
+        if v.pendulum:
+            load = load.with_payload(BOB.hanging_equivalent())
+        assert hover_trim(load, AF.rotor).margin > 0.0, v.name
