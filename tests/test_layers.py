@@ -1,8 +1,11 @@
 """The package's layers: no import cycles, and the core never imports what sits above it.
 
 Every import statement counts, at the top of a module or inside a function (a cycle hidden
-in a function is still a cycle). Layers from the bottom: model, control, sim; above them
-analysis and lessons; then the app, the benchmark and the command line.
+in a function is still a cycle). Layers from the bottom: model, then the input and output
+of files (reading a TOML file, its problems, the schemas' building blocks, the airframe
+files, atomic outputs, text), control, sim; above them the schemas of scenario and lesson
+files and of the command line (they build the core's objects), analysis and lessons; then
+the app, the benchmark and the command line.
 """
 
 from __future__ import annotations
@@ -14,12 +17,28 @@ import pytest
 
 LAB = Path(__file__).resolve().parents[1] / "lab"
 
+#: the files' input and output: the core reads its data files (an airframe) through it
+INPUT = {
+    "lab.schema.files", "lab.schema.problems", "lab.schema.fields", "lab.schema.limits",
+    "lab.schema.airframe", "lab.output", "lab.text",
+}  # fmt: skip
+
 #: what each layer may import from the lab (besides itself)
 ALLOWED = {
     "model": set(),
+    "input": {"model"},
     "control": {"model"},
-    "sim": {"model", "control", "resources"},
+    "sim": {"model", "control", "resources", "input"},
 }
+
+#: the scenario-file reader stays in lab/sim, where every caller finds it; it is the
+#: entry point of the scenario schema, which builds lab.sim's objects (so it sits above it)
+ABOVE_ITS_LAYER = {"lab.sim.scenario_file"}
+
+
+def layer(module: str) -> str:
+    """The layer of a module of the lab (its package, or "input")."""
+    return "input" if module in INPUT else (module.split(".")[1] if module.count(".") else "")
 
 
 def _imports() -> dict[str, set[str]]:
@@ -85,15 +104,20 @@ def test_the_cycle_finder_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
-@pytest.mark.parametrize("layer", sorted(ALLOWED))
-def test_the_core_imports_only_the_layers_below_it(layer):
+@pytest.mark.parametrize("name", sorted(ALLOWED))
+def test_the_core_imports_only_the_layers_below_it(name):
     for module, deps in GRAPH.items():
-        if not module.startswith(f"lab.{layer}"):
+        if layer(module) != name or module in ABOVE_ITS_LAYER:
             continue
         for dep in deps:
-            other = dep.split(".")[1] if dep.count(".") else ""
-            if other and other != layer and not dep.startswith("lab._"):
-                assert other in ALLOWED[layer], f"{module} imports {dep}"
+            other = layer(dep)
+            if other and other != name and not dep.startswith("lab._"):
+                assert other in ALLOWED[name], f"{module} imports {dep}"
+
+
+def test_the_input_layer_is_what_the_graph_has():
+    assert INPUT <= set(GRAPH)
+    assert "lab.schema.scenario" not in INPUT  # it builds a Scenario: above lab.sim
 
 
 def test_the_benchmark_sits_above_what_it_measures():

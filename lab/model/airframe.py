@@ -1,15 +1,15 @@
 """Airframes: rotor geometry and limits, drag, and the nominal mass properties.
 
 Parameter files live in ``lab/model/airframes/*.toml``, one vehicle each, with a unit and
-a source on every line. The rotor layout is the "+" of thesis eq. 4.36 (Fig. 2.1):
-rotor 1 on +x_B (front), 2 on +y_B (left), 3 on -x_B (back), 4 on -y_B (right), each at
-distance ``l`` from the geometric centre O_B. Rotors 1 and 3 produce a positive drag
-moment about z_B, 2 and 4 a negative one: ``M_i = +-gamma F_i``.
+a source on every line; :func:`lab.schema.airframe.load_airframe` reads them. The rotor
+layout is the "+" of thesis eq. 4.36 (Fig. 2.1): rotor 1 on +x_B (front), 2 on +y_B
+(left), 3 on -x_B (back), 4 on -y_B (right), each at distance ``l`` from the geometric
+centre O_B. Rotors 1 and 3 produce a positive drag moment about z_B, 2 and 4 a negative
+one: ``M_i = +-gamma F_i``.
 """
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -161,86 +161,3 @@ class Airframe:
 def available_airframes() -> list[str]:
     """Names of the airframe parameter files shipped with the lab."""
     return sorted(p.stem for p in AIRFRAME_DIR.glob("*.toml"))
-
-
-#: the keys of an airframe file by table (README, "Airframe files"); [legs] takes any names
-AIRFRAME_KEYS = {
-    "": {"name", "source", "mass", "rotor", "drag", "legs"},
-    "mass": {"m", "r_off", "J_cg"},
-    "rotor": set(Rotor.__dataclass_fields__),
-    "drag": {"linear_B"},
-}
-
-
-def _numeric(value: object) -> bool:
-    """A number, or a (nested) list of numbers."""
-    if isinstance(value, list):
-        return all(_numeric(v) for v in value)
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _check_keys(data: dict, path: Path) -> None:
-    """Refuse a misspelt key of an airframe file (it would silently fall back to a default)
-    and a value that is not a number where one is needed."""
-    for table, allowed in (*AIRFRAME_KEYS.items(), ("legs", None)):
-        part = data.get(table, {}) if table else data
-        if not isinstance(part, dict):
-            raise ParameterError(f"{path}: {table}", part, f"must be a table [{table}]")
-        for key, value in part.items():
-            name = f"{table}.{key}" if table else key
-            if allowed is not None and key not in allowed:
-                raise ParameterError(
-                    f"{path}: {name}", value, f"unknown key; allowed: {sorted(allowed)}"
-                )
-            if table and not _numeric(value):
-                raise ParameterError(f"{path}: {name}", value, "must be a number or numbers")
-
-
-def load_airframe(name_or_path: str | Path = "ardrone2") -> Airframe:
-    """Read an airframe parameter file by name (``"ardrone2"``) or path."""
-    path = Path(name_or_path)
-    if not path.suffix:
-        path = AIRFRAME_DIR / f"{name_or_path}.toml"
-    if not path.is_file():
-        raise ParameterError(
-            "airframe", str(name_or_path), f"no such airframe; choose from {available_airframes()}"
-        )
-    key = (path.resolve(), path.stat().st_mtime_ns)
-    if key not in _LOADED:
-        _LOADED[key] = _read_airframe(path)
-    return _LOADED[key]
-
-
-#: airframes read so far, by file and modification time (a scenario reads its default one
-#: every time it is made; an edited file is read again)
-_LOADED: dict[tuple[Path, int], Airframe] = {}
-
-
-def _read_airframe(path: Path) -> Airframe:
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as exc:
-        raise ParameterError(str(path), "file", f"not a readable TOML file ({exc})") from None
-    _check_keys(data, path)
-    try:
-        mass = MassProperties.from_cg_inertia(
-            data["mass"]["m"], data["mass"].get("r_off", (0.0, 0.0, 0.0)), data["mass"]["J_cg"]
-        )
-        rotor = Rotor(**data["rotor"])
-        drag = linear_drag(data.get("drag", {}).get("linear_B", (0.0, 0.0, 0.0)))
-        legs = {k: tuple(float(x) for x in v) for k, v in data.get("legs", {}).items()}
-        return Airframe(
-            name=data["name"],
-            source=data.get("source", ""),
-            mass=mass,
-            rotor=rotor,
-            drag_B=drag,
-            legs=legs,
-        )
-    except KeyError as exc:
-        raise ParameterError(str(path), exc.args[0], "missing key in airframe file") from None
-    except ParameterError as exc:
-        raise ParameterError(f"{path}: {exc.name}", exc.value, exc.reason) from None
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(str(path), "file", f"cannot be read as an airframe ({exc})") from None

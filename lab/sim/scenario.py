@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -17,23 +18,49 @@ from lab.control.baseline import BaselineParams
 from lab.control.interface import Controller
 from lab.control.onboard import OnboardParams
 from lab.control.params import kernel_view, to_kernel
-from lab.control.plugins import is_spec, load_controller
+from lab.control.plugins import absolute_spec, is_spec, load_controller
 from lab.control.stacks import BUILTIN, builtin_controller
-from lab.model.airframe import Airframe, linear_drag, load_airframe
+from lab.model.airframe import Airframe, linear_drag
 from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
+from lab.schema.limits import DURATION_MAX
 from lab.sim.events import Attach, Detach, Event, Hang, Push
 from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
 
 #: the longest flight [s]: the whole record (200 Hz, truth, sensors, commands, signals) is
-#: kept in memory, about 0.4 GB for an hour
-MAX_DURATION = 3600.0
+#: kept in memory, about 0.4 GB for an hour (what it costs: lab.schema.limits)
+MAX_DURATION = DURATION_MAX
 
 #: the controllers a scenario can name (besides a file: "FILE.py:ClassName")
 CONTROLLERS = (*BUILTIN, "motors")
+
+
+def resolve_controller(name: object, base_dir: str | Path | None = None) -> str:
+    """The controller ``name`` as a scenario flies it: a built-in name (:data:`CONTROLLERS`)
+    as it is, a controller class in a file, ``"path/to/file.py:ClassName"``, with its file
+    made absolute (relative to ``base_dir``, default the working folder) once the file loads
+    and the class follows the controller interface (:func:`lab.control.plugins.load_controller`).
+
+    Raises:
+        ParameterError: naming ``controller`` and what it may be; for a file, a
+            :class:`~lab.control.plugins.ControllerError` naming the file, the line and why.
+    """
+    if isinstance(name, str) and name in CONTROLLERS:
+        return name
+    if isinstance(name, str) and is_spec(name):
+        spec = absolute_spec(name, base_dir)
+        load_controller(spec)
+        return spec
+    raise ParameterError(
+        "controller",
+        name,
+        f"unknown controller; choose from {list(CONTROLLERS)} or give a controller class "
+        "as 'path/to/file.py:ClassName'",
+    )
 
 
 @dataclass(frozen=True)
@@ -179,14 +206,7 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if is_spec(self.controller):
-            load_controller(self.controller)  # the file loads and the class is a controller
-        elif self.controller not in CONTROLLERS:
-            raise ParameterError(
-                "controller",
-                self.controller,
-                f"unknown controller; choose from {list(CONTROLLERS)} or give FILE.py:ClassName",
-            )
+        resolve_controller(self.controller)  # a file: it loads, the class is a controller
         if not isinstance(self.duration, int | float) or not math.isfinite(self.duration):
             raise ParameterError("duration", self.duration, "must be a finite number of seconds")
         if self.duration <= 0:
@@ -210,7 +230,8 @@ class Scenario:
             )
         names: set[str] = set()
         hanging = False
-        for i, ev in enumerate(sorted(self.events, key=lambda e: e.t)):
+        # in time order; a mistake is named by the event's place in ``events``
+        for i, ev in sorted(enumerate(self.events), key=lambda p: p[1].t):
             where = f"events[{i}].t"
             if not isinstance(ev.t, int | float) or not math.isfinite(ev.t) or ev.t < 0:
                 raise ParameterError(where, ev.t, "an event time must be a number >= 0 s")

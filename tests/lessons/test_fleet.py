@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from lab.lessons.experiments import ilc
-from lab.lessons.experiments.fleet import Vehicle, read_fleet
+from lab.lessons.experiments.fleet import Vehicle, check_vehicle
 from lab.lessons.lesson_file import load_lesson
-from lab.model.airframe import load_airframe
 from lab.model.equilibrium import hover_trim
 from lab.model.errors import ParameterError
+from lab.schema.airframe import load_airframe
 
 AF = load_airframe()
-BOB = ilc.lesson_bob(load_lesson("ilc").settings)
+BOB = ilc.lesson_bob(load_lesson("ilc").config)
 M0 = AF.mass.m
 J0 = np.diag(AF.mass.J_cg)
 
@@ -70,41 +70,23 @@ def test_a_vehicle_names_what_it_changes():
     assert Vehicle("n").changes() == ()
 
 
-@pytest.mark.parametrize(
-    ("item", "words"),
-    [
-        ({"name": "x", "mass": 0.5}, "unknown key"),
-        ({"mass_change": 0.1}, "needs a name"),
-        ({"name": "x", "mass_change": -1.0}, "mass must stay > 0"),
-        ({"name": "x", "mass_change": "heavy"}, "finite number"),
-        ({"name": "x", "r_off": [0.0, 0.01]}, "one number or three"),
-        ({"name": "x", "inertia_change": [-0.2, -0.2, 0.0]}, "triangle inequality"),
-        ({"name": "x", "mass_change": 1.5}, "cannot hover"),
-        ({"name": "x", "r_off": [0.12, 0.0, 0.0]}, "cannot hover"),
-        ({"name": "x", "pendulum": "yes"}, "true or false"),
-    ],
-)
-def test_an_impossible_vehicle_is_refused_with_its_name_and_why(item, words):
-    with pytest.raises(ParameterError, match=words) as err:
-        read_fleet([{"name": "nominal"}, item], AF, BOB, "fleet")
-    assert "fleet[1]" in str(err.value)
-    assert "\n" not in str(err.value)
-
-
-def test_an_empty_fleet_or_a_repeated_name_is_refused():
-    with pytest.raises(ParameterError, match="at least one vehicle"):
-        read_fleet([], AF, BOB)
-    with pytest.raises(ParameterError, match="two vehicles have this name"):
-        read_fleet([{"name": "a"}, {"name": "a", "mass_change": 0.1}], AF, BOB)
+def test_the_check_refuses_a_vehicle_that_cannot_hover_and_passes_one_that_can():
+    check_vehicle(Vehicle("heaviest, offset, bob", 0.25, (0.0, 0.03, 0.0), pendulum=True), AF, BOB)
+    with pytest.raises(ParameterError, match="cannot hover"):
+        check_vehicle(Vehicle("too heavy", 1.5), AF, BOB)
+    with pytest.raises(ParameterError, match="cannot hover"):
+        check_vehicle(Vehicle("too far out", r_off=(0.12, 0.0, 0.0)), AF, BOB)
+    with pytest.raises(ParameterError, match="triangle inequality"):
+        check_vehicle(Vehicle("flat", inertia_change=(-0.2, -0.2, 0.0)), AF, BOB)
 
 
 def test_the_lessons_fleet_spans_the_changes_it_should_and_every_vehicle_hovers():
     """At least 12 vehicles, from 10 % lighter to 25 % heavier, CG offsets up to 3 cm, other
     inertias, some with the bob; every one can hover with what it carries (eq. 4.48, the
     rotor forces within their limits, checked here on their own); the list is fixed."""
-    items = load_lesson("shared-trajectory").settings["fleet"]
-    fleet = read_fleet(items, AF, BOB)
-    assert fleet == read_fleet(items, AF, BOB)  # a fixed list: the same fleet every time
+    fleet = [Vehicle.of(v) for v in load_lesson("shared-trajectory").config.fleet]
+    again = [Vehicle.of(v) for v in load_lesson("shared-trajectory").config.fleet]
+    assert fleet == again  # a fixed list: the same fleet every time
     assert len(fleet) >= 12
     changes = [v.mass_change for v in fleet]
     assert min(changes) == pytest.approx(-0.10) and max(changes) == pytest.approx(0.25)

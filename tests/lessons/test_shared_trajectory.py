@@ -3,7 +3,6 @@ a fleet. A quick run (lesson 8's short learning) checked against what the physic
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import json
 import math
@@ -21,9 +20,8 @@ from lab.lessons.experiments.fleet import Vehicle
 from lab.lessons.lesson_file import load_lesson
 from lab.lessons.runner import run_lesson
 from lab.lessons.template import BEFORE_RUN
-from lab.model.airframe import load_airframe
 from lab.model.dynamics import G_EARTH
-from lab.model.errors import ParameterError
+from lab.schema.airframe import load_airframe
 from lab.sim.scenario import Scenario
 
 AF = load_airframe()
@@ -152,9 +150,9 @@ def test_without_drag_a_change_of_mass_leaves_the_x_and_y_errors_as_they_were(mo
     so without the rotor drag (whose effect is drag over mass) the lighter and heavier
     vehicles fly the shared input in x and y as the nominal one does; with the drag they
     do not."""
-    st = load_lesson("ilc").settings
+    st = load_lesson("ilc").config
     protocol = ilc.protocol(st)
-    params = ILCParams(**st["ilc"])
+    params = ILCParams(**st.ilc.model_dump())
     N = round(protocol.duration / params.Ts)
     vehicles = [Vehicle("nominal"), Vehicle("light", -0.1), Vehicle("heaviest", 0.25)]
 
@@ -189,16 +187,3 @@ def test_the_replay_plays_each_vehicle_with_both_frameworks(run):
         assert set(step.tracks) == set(FRAMEWORKS)
         assert step.values == e["error_m"]
         assert e["name"] in step.label
-
-
-def test_a_lesson_that_learns_from_no_ilc_lesson_or_counts_oddly_is_refused():
-    lesson = load_lesson("shared-trajectory")
-    step = dataclasses.replace(lesson, settings={**lesson.settings, "learn_from": "step"})
-    with pytest.raises(ParameterError, match="must be an ILC lesson"):
-        shared.source_lesson(step)
-    odd = dataclasses.replace(lesson, settings={**lesson.settings, "works_below": 1.5})
-    with pytest.raises(ParameterError, match="works_below"):
-        shared.run(odd, quick=True)
-    broken = {**lesson.settings, "fleet": [{"name": "too heavy", "mass_change": 2.0}]}
-    with pytest.raises(ParameterError, match=r"fleet\[0\] \(too heavy\).*cannot hover"):
-        shared.run(dataclasses.replace(lesson, settings=broken), quick=True)

@@ -33,14 +33,19 @@ import inspect
 import math
 import traceback
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from lab.control.architectures import L1Config
-from lab.control.exercise import L1AxisBlock, PositionL1, ReferenceAxis, lab_axis_outputs
+from lab.control.exercise import (
+    L1AxisBlock,
+    PositionL1,
+    ReferenceAxis,
+    lab_axis_outputs,
+    load_block,
+)
 from lab.control.interface import Controller
-from lab.control.plugins import ControllerError, load_module, split_spec
+from lab.control.plugins import ControllerError
 from lab.control.stacks import builtin_controller
 from lab.lessons.experiments.common import lesson_scenario, plot_positions, plot_signals, window
 from lab.lessons.lesson_file import Lesson
@@ -52,38 +57,6 @@ SIGNALS = ("sigma_hat", "u", "y_hat")
 #: agreement to rounding: a correct block differs from the compiled one by ~1e-15 per
 #: sample, which the stable loops keep far below this, relative to the signal (or 1)
 RTOL = 1e-9
-
-
-def load_block(spec: str, base_dir: Path | None = None) -> type[L1AxisBlock]:
-    """The student's block class in ``FILE.py`` (the one L1AxisBlock subclass there) or
-    ``FILE.py:ClassName``."""
-    name = spec if ".py:" in spec else f"{spec}:"
-    file, _, cls_name = name.rpartition(":")
-    path, _ = split_spec(f"{file}:X", base_dir)
-    module = load_module(path)
-    found = {
-        n: v
-        for n, v in vars(module).items()
-        if inspect.isclass(v) and issubclass(v, L1AxisBlock) and v.__module__ == module.__name__
-    }
-    if cls_name:
-        if cls_name not in found:
-            raise ControllerError(
-                str(path),
-                None,
-                f"class {cls_name}",
-                f"no L1AxisBlock of that name: {sorted(found)}",
-            )
-        return found[cls_name]
-    if len(found) != 1:
-        raise ControllerError(
-            str(path),
-            None,
-            "file",
-            f"must define exactly one L1AxisBlock subclass (found {sorted(found)}); "
-            "or name it: FILE.py:ClassName",
-        )
-    return next(iter(found.values()))
 
 
 class _Recorder(Controller):
@@ -288,13 +261,11 @@ def grade(block: type[L1AxisBlock], inputs: Inputs, config: L1Config | None = No
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    st = lesson.settings
-    spec = st.get("controller")
-    base_dir = lesson.path.parent if lesson.path is not None else None
-    block = load_block(str(spec), base_dir) if spec else ReferenceAxis
+    c = lesson.config  # the block's file is absolute once checked (lab.schema.lesson)
+    block = load_block(c.controller) if c.controller else ReferenceAxis
     sc = lesson_scenario(lesson, quick)
     t0, t1 = window(lesson, sc)
-    inputs = record_inputs(sc, float(st.get("stress_offset", 4.0)))
+    inputs = record_inputs(sc, c.stress_offset)
     result = grade(block, inputs)
     lab_res = simulate(dataclasses.replace(sc, controller="l1_position", l1=None))
     flown = Flight(sc, controller=PositionL1(block))

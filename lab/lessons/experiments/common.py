@@ -8,10 +8,12 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from lab.control.plugins import absolute_spec, is_spec
+from lab.control.plugins import is_spec
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.style import color, label, subplots
-from lab.model.errors import ParameterError
+from lab.model.airframe import Airframe
+from lab.schema.airframe import load_airframe
+from lab.schema.scenario import airframe_path
 from lab.sim.result import Result, signal_units
 from lab.sim.scenario import Scenario
 from lab.sim.scenario_file import scenario_from_data
@@ -19,31 +21,35 @@ from lab.sim.scenario_file import scenario_from_data
 
 def lesson_scenario(lesson: Lesson, quick: bool, key: str = "scenario") -> Scenario:
     """The scenario of a lesson's ``[scenario]`` table (``quick_duration`` under --quick)."""
-    data = dict(lesson.settings.get(key, {}))
-    if "duration" not in data:
-        raise ParameterError(f"{lesson.name}: {key}.duration", None, "missing in the lesson")
-    if quick and "quick_duration" in lesson.settings:
-        data["duration"] = float(lesson.settings["quick_duration"])
-        events = [e for e in data.get("events", []) if e.get("t", 0.0) <= data["duration"]]
-        data["events"] = events
+    data = dict(lesson.settings[key])
+    quick_duration = getattr(lesson.config, "quick_duration", None)
+    if quick and quick_duration is not None:
+        data["duration"] = float(quick_duration)
+        data["events"] = [e for e in data.get("events", []) if e.get("t", 0.0) <= quick_duration]
     # line numbers count from the file's first line, the '+++' before the front matter
-    where = f"{lesson.path} [{key}]"
-    return scenario_from_data(data, where, lesson.front_matter, key, line_offset=1)
+    where = f"{lesson.path or lesson.name} [{key}]"
+    base = lesson.path.parent if lesson.path is not None else None
+    sc = scenario_from_data(data, where, lesson.front_matter, key, line_offset=1, base=base)
+    return sc if "name" in data else dataclasses.replace(sc, name=lesson.name)
 
 
-def with_controller(sc: Scenario, controller: str, lesson: Lesson | None = None) -> Scenario:
-    """``sc`` flown by ``controller`` (a ``FILE.py:ClassName`` relative to the lesson file)."""
-    name = f"{sc.name}-{controller}"
-    if is_spec(controller):
-        name = f"{sc.name}-{controller.rpartition(':')[2]}"
-        if lesson is not None and lesson.path is not None:
-            controller = absolute_spec(controller, lesson.path.parent)
-    return dataclasses.replace(sc, controller=controller, name=name, l1=None)
+def lesson_airframe(lesson: Lesson, ref: str) -> Airframe:
+    """The airframe ``ref`` of a lesson's key: a shipped one's name, or a path relative to
+    the lesson file."""
+    base = lesson.path.parent if lesson.path is not None else None
+    return load_airframe(airframe_path(ref, base))
+
+
+def with_controller(sc: Scenario, controller: str) -> Scenario:
+    """``sc`` flown by ``controller`` (a built-in name, or a ``FILE.py:ClassName`` as the
+    lesson's schema resolved it), named after it (a file's controller: by its class)."""
+    label = controller.rpartition(":")[2] if is_spec(controller) else controller
+    return dataclasses.replace(sc, controller=controller, name=f"{sc.name}-{label}", l1=None)
 
 
 def window(lesson: Lesson, sc: Scenario) -> tuple[float, float]:
     """The metric window [t0, t1) in seconds, clipped to the flight."""
-    t0, t1 = lesson.settings.get("window", [0.0, sc.duration])
+    t0, t1 = lesson.config.window or [0.0, sc.duration]
     return float(t0), float(min(t1, sc.duration))
 
 

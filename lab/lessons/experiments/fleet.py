@@ -10,9 +10,10 @@ A lesson lists its fleet as data, each vehicle as changes to the nominal airfram
                                  # (one number, or three: Ixx, Iyy, Izz)
     pendulum = true              # the lesson's bob hangs below its leg from the start
 
-Every vehicle is checked when the fleet is read: it must be a real rigid body and it must be
-able to hover with what it carries (the rotor forces of eq. 4.48 within their limits), or
-the lesson is refused with the vehicle's name and the reason.
+Every vehicle is checked when the lesson is read (:func:`check_vehicle`, from the lesson's
+schema): it must be a real rigid body and it must be able to hover with what it carries (the
+rotor forces of eq. 4.48 within their limits), or the lesson is refused at the vehicle's key
+with the reason.
 
 **Distance from the nominal vehicle** (dimensionless), one number to sort a fleet by::
 
@@ -37,13 +38,9 @@ import numpy as np
 
 from lab.model.airframe import Airframe
 from lab.model.equilibrium import require_hover
-from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.scenario import TruthPhase
-
-#: the keys of one vehicle of a fleet
-VEHICLE_KEYS = ("name", "mass_change", "r_off", "inertia_change", "pendulum")
 
 
 @dataclass(frozen=True)
@@ -64,6 +61,14 @@ class Vehicle:
     r_off: tuple[float, float, float] = (0.0, 0.0, 0.0)
     inertia_change: tuple[float, float, float] = (0.0, 0.0, 0.0)
     pendulum: bool = False
+
+    @classmethod
+    def of(cls, item: Any) -> Vehicle:
+        """The vehicle of a checked ``[[fleet]]`` table (``lab.schema.lesson.FleetVehicle``)."""
+        dJ = item.inertia_change
+        dJ = [dJ] * 3 if isinstance(dJ, int | float) else dJ
+        return cls(item.name, float(item.mass_change), tuple(map(float, item.r_off)),  # type: ignore[arg-type]
+                   tuple(map(float, dJ)), bool(item.pendulum))  # fmt: skip
 
     def mass_properties(self, airframe: Airframe) -> MassProperties:
         """The airframe's true mass properties (without the bob)."""
@@ -126,74 +131,13 @@ class Vehicle:
         }
 
 
-def _number(where: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ParameterError(where, value, "must be a finite number")
-    return float(value)
-
-
-def _triple(where: str, value: object, unit: str) -> tuple[float, float, float]:
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        value = [value] * 3
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise ParameterError(where, value, f"must be one number or three [{unit}]")
-    x, y, z = (_number(where, v) for v in value)
-    return x, y, z
-
-
-def vehicle(item: object, where: str) -> Vehicle:
-    """One vehicle from its table; ``where`` names it in messages ("fleet[3]").
+def check_vehicle(vehicle: Vehicle, airframe: Airframe, bob: SuspendedPayload) -> None:
+    """Refuse a vehicle that is no rigid body or cannot hover with what it carries.
 
     Raises:
-        ParameterError: an unknown key or an impossible value (a mass or moment that is no
-            longer positive).
+        ParameterError: from the core, naming the value and why (the lesson's schema puts
+            it under the vehicle's keys).
     """
-    if not isinstance(item, dict):
-        raise ParameterError(where, item, f"must be a table with keys {', '.join(VEHICLE_KEYS)}")
-    extra = sorted(set(item) - set(VEHICLE_KEYS))
-    if extra:
-        keys = ", ".join(VEHICLE_KEYS)
-        raise ParameterError(where, extra, f"unknown key(s); a vehicle has {keys}")
-    name = item.get("name")
-    if not isinstance(name, str) or not name.strip():
-        raise ParameterError(f"{where}.name", name, "every vehicle needs a name")
-    where = f"{where} ({name})"
-    dm = _number(f"{where}.mass_change", item.get("mass_change", 0.0))
-    if dm <= -1.0:
-        raise ParameterError(f"{where}.mass_change", dm, "must be > -1: the mass must stay > 0")
-    dJ = _triple(f"{where}.inertia_change", item.get("inertia_change", 0.0), "-")
-    if min(dJ) <= -1.0:
-        raise ParameterError(
-            f"{where}.inertia_change", list(dJ), "each must be > -1: a moment must stay > 0"
-        )
-    r = _triple(f"{where}.r_off", item.get("r_off", [0.0, 0.0, 0.0]), "m")
-    pendulum = item.get("pendulum", False)
-    if not isinstance(pendulum, bool):
-        raise ParameterError(f"{where}.pendulum", pendulum, "must be true or false")
-    return Vehicle(name.strip(), dm, r, dJ, pendulum)
-
-
-def read_fleet(items: object, airframe: Airframe, bob: SuspendedPayload,
-               where: str = "fleet") -> tuple[Vehicle, ...]:  # fmt: skip
-    """The fleet of a lesson's ``[[fleet]]`` list, every vehicle checked.
-
-    Raises:
-        ParameterError: an empty list, a repeated name, a vehicle that is no rigid body or
-            cannot hover with what it carries (naming the vehicle and why).
-    """
-    if not isinstance(items, list) or not items:
-        raise ParameterError(where, items, "must list at least one vehicle ([[fleet]] tables)")
-    fleet, names = [], set()
-    for i, item in enumerate(items):
-        v = vehicle(item, f"{where}[{i}]")
-        if v.name in names:
-            raise ParameterError(f"{where}[{i}].name", v.name, "two vehicles have this name")
-        names.add(v.name)
-        try:
-            body = v.mass_properties(airframe)
-            phase = TruthPhase(0.0, body, (), v.bob(bob))
-            require_hover(phase.hover_equivalent(), airframe.rotor)
-        except ParameterError as exc:
-            raise ParameterError(f"{where}[{i}] ({v.name})", exc.value, exc.reason) from None
-        fleet.append(v)
-    return tuple(fleet)
+    body = vehicle.mass_properties(airframe)
+    phase = TruthPhase(0.0, body, (), vehicle.bob(bob))
+    require_hover(phase.hover_equivalent(), airframe.rotor)

@@ -54,15 +54,15 @@ from lab.control.architectures import default_axes
 from lab.control.ilc import ILCParams, LiftedILC, mean_error
 from lab.control.ilc_frameworks import FRAMEWORKS
 from lab.lessons.experiments import ilc
-from lab.lessons.experiments.fleet import Vehicle, read_fleet
+from lab.lessons.experiments.fleet import Vehicle
 from lab.lessons.experiments.model import steady_prediction
-from lab.lessons.lesson_file import Lesson, load_lesson
+from lab.lessons.lesson_file import Lesson, load_lesson_at
 from lab.lessons.result import LessonResult, Replay, ReplayStep, Table, Track
 from lab.lessons.style import color, label, subplots
-from lab.model.airframe import Airframe, load_airframe
-from lab.model.errors import ParameterError
+from lab.model.airframe import Airframe
 from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
 from lab.sim.batch import run_jobs
 from lab.sim.scenario import Scenario
 
@@ -74,20 +74,10 @@ THESIS_EXPECTS = {
 
 
 def source_lesson(lesson: Lesson) -> Lesson:
-    """The ILC lesson whose learning this one shares (``learn_from``: a lesson name, or a
-    ``.md`` file relative to this lesson's file)."""
-    ref = lesson.settings.get("learn_from", "ilc")
-    where = f"{lesson.path or lesson.name}: learn_from"
-    if not isinstance(ref, str) or not ref:
-        raise ParameterError(where, ref, 'must name an ILC lesson (e.g. "ilc") or a .md file')
-    target: str | Path = ref
-    if ref.endswith(".md") and lesson.path is not None:
-        target = Path(lesson.path).parent / ref
-    src = load_lesson(target)
-    if src.experiment != "ilc":
-        why = f'is a {src.experiment!r} lesson; it must be an ILC lesson (experiment = "ilc")'
-        raise ParameterError(where, ref, why)
-    return src
+    """The ILC lesson whose learning this one shares (``learn_from``: a lesson's name, or a
+    ``.md`` file relative to this lesson's file; the schema has checked it)."""
+    base = Path(lesson.path).parent if lesson.path is not None else None
+    return load_lesson_at(lesson.config.learn_from, base, "ilc")
 
 
 def first_input(framework: str, run: ilc.Protocol, params: ILCParams, N: int,
@@ -130,29 +120,17 @@ def _slope(distance: list[float], error: list[float]) -> float:
     return float(np.polyfit(distance, error, 1)[0])
 
 
-def _works_below(lesson: Lesson) -> float:
-    k = lesson.settings.get("works_below", 0.5)
-    if isinstance(k, bool) or not isinstance(k, int | float) or not 0.0 < k <= 1.0:
-        raise ParameterError(
-            f"{lesson.path or lesson.name}: works_below", k,
-            "must be a fraction in (0, 1]: the share of a vehicle's first-input error that the "
-            "shared input may leave and still count as working",
-        )  # fmt: skip
-    return float(k)
-
-
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     src = source_lesson(lesson)
-    st = src.settings
+    st = src.config
     run = ilc.protocol(st)
-    n_it = int(st.get("quick_iterations", 3) if quick else st.get("iterations", 10))
-    params = ILCParams(**st.get("ilc", {}))
+    n_it = st.quick_iterations if quick else st.iterations
+    params = ILCParams(**st.ilc.model_dump())
     N = round(run.duration / params.Ts)
-    from_model = bool(st.get("initial_input_from_model", True))
+    from_model = st.initial_input_from_model
     airframe, bob = load_airframe(), ilc.lesson_bob(st)
-    fleet = read_fleet(lesson.settings.get("fleet"), airframe, bob,
-                       f"{lesson.path or lesson.name}: fleet")  # fmt: skip
-    below = _works_below(lesson)
+    fleet = [Vehicle.of(item) for item in lesson.config.fleet]
+    below = lesson.config.works_below
 
     learned = run_learning(lesson, run, params, N, n_it, from_model)
     grid = LiftedILC(ilc.models("l1_ilc"), N, params)
@@ -179,7 +157,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         entry["left_of_first_input"] = {fw: f[fw][0] / f[fw][1] for fw in FRAMEWORKS}
         entry["baseline_steady_offset_m"] = baseline_steady_offset(v.load(airframe, bob))
         entries.append(entry)
-    period = float(st.get("trajectory", {}).get("period", 10.0))
+    period = st.trajectory.period
     out.metrics = {
         "iterations": n_it,
         "nominal_error_m": nominal,
@@ -217,8 +195,9 @@ def thesis_context(src: Lesson, entries: list[dict[str, Any]]) -> dict[str, Any]
     """The thesis's learned errors after ten iterations on its real vehicle (the ILC lesson's
     ``[thesis]`` ``it10``), and how many vehicles fly the shared input more precisely; empty
     when the ILC lesson has no such values."""
-    thesis = src.settings.get("thesis", {})
-    it10 = {fw: thesis.get(fw, {}).get("it10") for fw in FRAMEWORKS}
+    thesis = src.config.thesis
+    tables = {fw: thesis.get(fw) for fw in FRAMEWORKS}
+    it10 = {fw: t.get("it10") if isinstance(t, dict) else None for fw, t in tables.items()}
     if any(v is None for v in it10.values()):
         return {}
     below = {fw: sum(e["error_m"][fw] < it10[fw] for e in entries) for fw in FRAMEWORKS}
