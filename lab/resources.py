@@ -34,3 +34,16 @@ def assets_dir() -> Path:
 def scenarios_dir() -> Path:
     """The built-in scenario files (part of the package in both layouts)."""
     return _PACKAGE / "sim" / "scenarios"
+
+
+def find_lesson(name_or_path: str | Path, folder: Path) -> Path | None:
+    """The file of the lesson named ``name_or_path`` in ``folder`` (``NN-NAME.md``), or the
+    path itself if it ends in ``.md``; None if there is no such lesson."""
+    p = Path(name_or_path)
+    if p.suffix == ".md":
+        return p
+    for f in sorted(folder.glob("*.md")):
+        stem = f.stem.split("-", 1)[1] if f.stem[:2].isdigit() else f.stem
+        if stem == str(name_or_path):
+            return f
+    return None

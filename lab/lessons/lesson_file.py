@@ -18,18 +18,19 @@ The front matter is data (TOML), never code: a lesson file cannot run anything.
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
+from lab import resources
 from lab.lessons import template
-from lab.model.errors import NO_VALUE, InputFileError, ParameterError
+from lab.model.errors import InputFileError, ParameterError
 from lab.resources import lessons_dir
 from lab.schema import lesson as schema
-from lab.schema.files import parse_toml, read_text
+from lab.schema import limits
+from lab.schema.files import parse_toml, read_text, split_front_matter
 from lab.schema.problems import Refused, problems_from, raise_problems
 
 _FRONT_MATTER: TypeAdapter[Any] = TypeAdapter(schema.FrontMatter)
@@ -40,7 +41,7 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
     name: tuple(model.model_fields) for name, model in schema.EXPERIMENTS.items()
 }
 
-MAX_LESSON_BYTES = 500_000
+MAX_LESSON_BYTES = limits.LESSON_BYTES_MAX
 
 #: the scenario tables a compare lesson's ``[[sensitivity]]`` item may override
 SENSITIVITY_TABLES = schema.SENSITIVITY_TABLES
@@ -91,18 +92,10 @@ class LessonFileError(InputFileError):
 def parse_lesson(text: str, path: str | Path = "<lesson>") -> Lesson:
     """Parse a lesson from its text; the front matter is checked by its schema."""
     where = str(path)
-    lines = text.splitlines()
-    if not lines or lines[0].strip() != "+++":
-        why = "a lesson starts with a '+++' line"
-        raise LessonFileError(where, "front matter", NO_VALUE, why, 1)
-    try:
-        end = next(i for i in range(1, len(lines)) if lines[i].strip() == "+++")
-    except StopIteration:
-        raise LessonFileError(where, "front matter", NO_VALUE, "no closing '+++' line") from None
-    front = "\n".join(lines[1:end])
+    front, rest = split_front_matter(text, where, LessonFileError)
     settings = parse_toml(front, where, LessonFileError, line_offset=1)
     config = check_front_matter(settings, where, front, Path(path).parent)
-    body = "\n".join(lines[end + 1 :]).strip() + "\n"
+    body = rest.strip() + "\n"
     for part, prose_text in [("sheet", body), *prose(settings)]:
         template.check(prose_text, f"{path} ({part})")
     return Lesson(
@@ -216,14 +209,7 @@ def broken_lessons() -> dict[str, str]:
 
 def find_lesson(name_or_path: str | Path) -> Path | None:
     """The file of a lesson named ``name_or_path`` or at that path, or None."""
-    p = Path(name_or_path)
-    if p.suffix == ".md":
-        return p
-    for f in sorted(LESSON_DIR.glob("*.md")):
-        stem = f.stem.split("-", 1)[1] if f.stem[:2].isdigit() else f.stem
-        if stem == str(name_or_path):
-            return f
-    return None
+    return resources.find_lesson(name_or_path, LESSON_DIR)
 
 
 def load_lesson_by_name(name: str) -> Lesson:
@@ -239,40 +225,6 @@ def load_lesson_by_name(name: str) -> Lesson:
     path = find_lesson(name)
     assert path is not None and path.parent == LESSON_DIR
     return load_lesson(path)
-
-
-def load_lesson_at(ref: str, base: Path | None, experiment: str) -> Lesson:
-    """The ``experiment`` lesson another lesson names by ``ref``: a lesson of the lessons
-    folder by its name, or a ``.md`` file (relative to ``base``, the naming lesson's folder).
-
-    The named file's ``experiment`` is read before the rest of it, so a lesson of another
-    experiment is refused without being checked (lessons that name each other in a circle
-    are refused, not read without end).
-
-    Raises:
-        ParameterError: no such lesson, or one of another experiment; LessonFileError: the
-            named lesson has a mistake.
-    """
-    path = Path(ref) if ref.endswith(".md") else find_lesson(ref)
-    if path is not None and ref.endswith(".md") and not path.is_absolute() and base is not None:
-        path = base / path
-    if path is None or not path.is_file():
-        raise ParameterError(
-            "lesson", ref, "no such lesson: give a lesson's name or the path of a .md file"
-        )
-    text = read_text(path, MAX_LESSON_BYTES, LessonFileError)
-    lines = text.splitlines()
-    end = next((i for i in range(1, len(lines)) if lines[i].strip() == "+++"), None)
-    if lines and lines[0].strip() == "+++" and end is not None:
-        try:
-            named = tomllib.loads("\n".join(lines[1:end])).get("experiment")
-        except tomllib.TOMLDecodeError:
-            named = experiment  # the full read below says what is wrong
-        if named != experiment:
-            raise ParameterError(
-                "lesson", ref, f"is a {named!r} lesson; it must be an {experiment!r} lesson"
-            )
-    return parse_lesson(text, path)
 
 
 def load_lesson(name_or_path: str | Path) -> Lesson:

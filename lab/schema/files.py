@@ -139,3 +139,23 @@ def _key_line(lines: list[str], key: str, start: int, end: int, offset: int) -> 
         if pat.search(lines[i]):
             return i + 1 + offset
     return None
+
+
+def split_front_matter(
+    text: str, path: str, error: type[InputFileError] = InputFileError
+) -> tuple[str, str]:
+    """A lesson file's front matter (the TOML between its first two ``+++`` lines) and the
+    text after it.
+
+    Raises:
+        InputFileError (or ``error``): the file does not start with ``+++``, or has no
+            closing ``+++`` line.
+    """
+    lines = text.splitlines()
+    if not lines or lines[0].strip() != "+++":
+        raise error(path, "front matter", NO_VALUE, "a lesson starts with a '+++' line", 1)
+    try:
+        end = next(i for i in range(1, len(lines)) if lines[i].strip() == "+++")
+    except StopIteration:
+        raise error(path, "front matter", NO_VALUE, "no closing '+++' line") from None
+    return "\n".join(lines[1:end]), "\n".join(lines[end + 1 :])

@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, ValidationError
 
 from lab.control.ilc import ILCParams
 from lab.model.errors import InputFileError, ParameterError
+from lab.resources import find_lesson, lessons_dir
 from lab.schema import limits
 from lab.schema.controllers import BlockName, ControllerName
 from lab.schema.fields import (
@@ -36,7 +37,8 @@ from lab.schema.fields import (
     vector,
     whole,
 )
-from lab.schema.problems import Doc, Loc, at, refuse
+from lab.schema.files import parse_toml, read_text, split_front_matter
+from lab.schema.problems import Doc, Loc, Refused, at, problems_from, raise_problems, refuse
 from lab.schema.scenario import Onboard_, ScenarioFile, Sensor_, build, load_airframe_at
 
 LessonName = Annotated[
@@ -774,23 +776,57 @@ def _check_adaptation_law(
     assert 2 * limits.DURATION_MAX <= limits.LESSON_RECORDED_MAX
 
 
+def learned_from(ref: str, base: Path | None) -> ILC:
+    """The checked front matter of the ILC lesson a shared-trajectory lesson learns from: a
+    lesson of the lessons folder by its name, or a ``.md`` file (relative to ``base``).
+
+    Its ``experiment`` is read before the rest is checked, so a lesson of another experiment
+    is refused unchecked (lessons that name each other in a circle are refused, not read
+    without end).
+
+    Raises:
+        ParameterError: no such lesson, or not an ILC lesson; InputFileError: the ILC lesson
+            has a mistake (its file, its line and why).
+    """
+    path = find_lesson(ref, lessons_dir())
+    if path is not None and ref.endswith(".md") and not path.is_absolute() and base is not None:
+        path = base / path
+    if path is None or not path.is_file():
+        raise ParameterError(
+            "lesson", ref, "no such lesson: give a lesson's name or the path of a .md file"
+        )
+    where = str(path)
+    front, _ = split_front_matter(read_text(path, limits.LESSON_BYTES_MAX), where)
+    settings = parse_toml(front, where, line_offset=1)
+    named = settings.get("experiment")
+    if named != "ilc":
+        raise ParameterError("lesson", ref, f"is a {named!r} lesson; it must be an 'ilc' lesson")
+    try:
+        config = ILC.model_validate(settings, context={"base": path.parent})
+        check(config, settings, path.parent)
+    except ValidationError as exc:
+        raise_problems(problems_from(exc, ILC), where, front, line_offset=1)
+    except Refused as exc:
+        raise_problems(exc.problems, where, front, line_offset=1)
+    return config
+
+
 def _check_shared_trajectory(
     doc: SharedTrajectory, raw: dict, base: Path | None, scenarios: dict
 ) -> None:
     """The ILC lesson it learns from, each vehicle (a rigid body that hovers with what it
     carries, eq. 4.48) and the flights: the learning, then four per vehicle."""
     from lab.lessons.experiments.fleet import Vehicle, check_vehicle
-    from lab.lessons.lesson_file import load_lesson_at
     from lab.model.pendulum import SuspendedPayload
     from lab.schema.airframe import load_airframe
 
     try:
-        src = load_lesson_at(doc.learn_from, base, "ilc")
+        src = learned_from(doc.learn_from, base)
     except InputFileError as exc:  # the ILC lesson has a mistake: its file, line and why
         refuse(("learn_from",), doc.learn_from, str(exc))
     except ParameterError as exc:
         refuse(("learn_from",), doc.learn_from, exc.reason)
-    af, pend = load_airframe(), src.config.pendulum
+    af, pend = load_airframe(), src.pendulum
     bob = SuspendedPayload(pend.mass, pend.length, af.leg(pend.leg))
     names = [v.name for v in doc.fleet]
     rename = {"mass": "mass_change", "J": "inertia_change", "m": "mass_change", "gravity": "name"}
@@ -799,7 +835,7 @@ def _check_shared_trajectory(
             refuse(("fleet", i, "name"), item.name, "another vehicle has this name")
         with at(("fleet", i), rename):  # type: ignore[arg-type]
             check_vehicle(Vehicle.of(item), af, bob)
-    tr, cfg = src.config.trajectory, src.config
+    tr, cfg = src.trajectory, src
     flights = 2 * (max(cfg.iterations, cfg.quick_iterations) + 2 * len(doc.fleet))
     _budget(("fleet",), "[[fleet]]", flights * (tr.settle + tr.duration))
 

@@ -58,6 +58,8 @@ ANGLE_MAX = 100.0
 GRAVITY_MAX = 30.0
 
 # ------------------------------------------------------------------- lessons
+#: largest lesson file [bytes]; the lab's longest is under 10 kB
+LESSON_BYTES_MAX = 500_000
 #: flight time one lesson run may fly [s]: 50 hours. A sweep on two cores flew 1.76 s
 #: per flight-hour ("sweep-2-cores": 60 flights of 60 s): 1.5 minutes at the bound, 4.5
 #: with the cores shared (10.8 s per flight-hour on one busy core)

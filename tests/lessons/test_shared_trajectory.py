@@ -21,6 +21,7 @@ from lab.lessons.lesson_file import load_lesson
 from lab.lessons.runner import run_lesson
 from lab.lessons.template import BEFORE_RUN
 from lab.model.dynamics import G_EARTH
+from lab.model.errors import ParameterError
 from lab.schema.airframe import load_airframe
 from lab.sim.scenario import Scenario
 
@@ -187,3 +188,20 @@ def test_the_replay_plays_each_vehicle_with_both_frameworks(run):
         assert set(step.tracks) == set(FRAMEWORKS)
         assert step.values == e["error_m"]
         assert e["name"] in step.label
+
+
+def test_a_teachers_copies_learn_from_a_copy_of_the_ilc_lesson(tmp_path):
+    """learn_from names a .md file relative to the lesson; a broken ILC copy is refused at
+    learn_from with the copy's own line and reason."""
+    from lab.lessons.lesson_file import LESSON_DIR
+
+    ilc_text = (LESSON_DIR / "08-ilc.md").read_text()
+    (tmp_path / "my-ilc.md").write_text(ilc_text.replace("period = 10.0", "period = 12.0"))
+    mine = (LESSON_DIR / "14-shared-trajectory.md").read_text()
+    mine = mine.replace('learn_from = "ilc"', 'learn_from = "my-ilc.md"')
+    (tmp_path / "mine.md").write_text(mine)
+    assert shared.source_lesson(load_lesson(tmp_path / "mine.md")).trajectory.period == 12.0
+    (tmp_path / "my-ilc.md").write_text(ilc_text.replace("[ilc]", "[ilc]\nTss = 0.05"))
+    with pytest.raises(ParameterError, match=r"learn_from = 'my-ilc.md': .*my-ilc.md, line \d+: "
+                       r"ilc.Tss = 0.05: unknown key"):  # fmt: skip
+        load_lesson(tmp_path / "mine.md")

@@ -56,13 +56,14 @@ from lab.control.ilc_frameworks import FRAMEWORKS
 from lab.lessons.experiments import ilc
 from lab.lessons.experiments.fleet import Vehicle
 from lab.lessons.experiments.model import steady_prediction
-from lab.lessons.lesson_file import Lesson, load_lesson_at
+from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Replay, ReplayStep, Table, Track
 from lab.lessons.style import color, label, subplots
 from lab.model.airframe import Airframe
 from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
 from lab.schema.airframe import load_airframe
+from lab.schema.lesson import learned_from
 from lab.sim.batch import run_jobs
 from lab.sim.scenario import Scenario
 
@@ -73,11 +74,11 @@ THESIS_EXPECTS = {
 }
 
 
-def source_lesson(lesson: Lesson) -> Lesson:
-    """The ILC lesson whose learning this one shares (``learn_from``: a lesson's name, or a
-    ``.md`` file relative to this lesson's file; the schema has checked it)."""
+def source_lesson(lesson: Lesson) -> Any:
+    """The checked front matter (:class:`lab.schema.lesson.ILC`) of the ILC lesson whose
+    learning this one shares (``learn_from``)."""
     base = Path(lesson.path).parent if lesson.path is not None else None
-    return load_lesson_at(lesson.config.learn_from, base, "ilc")
+    return learned_from(lesson.config.learn_from, base)
 
 
 def first_input(framework: str, run: ilc.Protocol, params: ILCParams, N: int,
@@ -121,8 +122,7 @@ def _slope(distance: list[float], error: list[float]) -> float:
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    src = source_lesson(lesson)
-    st = src.config
+    st = source_lesson(lesson)
     run = ilc.protocol(st)
     n_it = st.quick_iterations if quick else st.iterations
     params = ILCParams(**st.ilc.model_dump())
@@ -167,7 +167,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "pendulum_count": sum(v.pendulum for v in fleet),
         "works_below": below,
         **fleet_summary(entries, below),
-        **thesis_context(src, entries),
+        **thesis_context(st.thesis, entries),
         "l1_omega_c_rad_s": default_axes("velocity")[0].omega_c,
         "trajectory_frequency_rad_s": [2 * math.pi / period, 4 * math.pi / period],
     }
@@ -191,11 +191,10 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     return out
 
 
-def thesis_context(src: Lesson, entries: list[dict[str, Any]]) -> dict[str, Any]:
+def thesis_context(thesis: dict[str, Any], entries: list[dict[str, Any]]) -> dict[str, Any]:
     """The thesis's learned errors after ten iterations on its real vehicle (the ILC lesson's
     ``[thesis]`` ``it10``), and how many vehicles fly the shared input more precisely; empty
     when the ILC lesson has no such values."""
-    thesis = src.config.thesis
     tables = {fw: thesis.get(fw) for fw in FRAMEWORKS}
     it10 = {fw: t.get("it10") if isinstance(t, dict) else None for fw, t in tables.items()}
     if any(v is None for v in it10.values()):
