@@ -100,9 +100,10 @@ ILC_SETS_MAX = 10
 #: with the cores busy, and 79 s at 2000)
 ILC_SAMPLES_MAX = 1_000
 #: vehicles of the shared-trajectory lesson's fleet: each flies four flights of its ILC
-#: lesson's iteration (settle + duration, 26 s by default), within LESSON_FLIGHT_MAX; the
-#: lesson's 16 vehicles (64 flights, after 20 learning flights) took 12.5 s of processor
-#: time in all, so 40 take about 25 s of it (13 s on two idle cores)
+#: lesson's iteration (settle + duration, 26 s by default), within LESSON_FLIGHT_MAX. The
+#: whole lesson with 40 vehicles (160 flights after 20 learning flights) took 21.7 s of
+#: processor time (its 16 vehicles: 15.6 s), 111 s of wall time with the two cores shared
+#: by a load of 17-19
 FLEET_MAX = 40
 
 #: grid points per axis of the tuning contour, and in all (each a flight)
