@@ -158,6 +158,8 @@ L1 = 'duration = 2.0\ncontroller = "l1_velocity"\n[l1]\n'
 TC = 'name = "t"\ntitle = "T"\nexperiment = "tuning-contour"\n[scenario]\nduration = 2.0\n'
 L1B = 'name = "b"\ntitle = "B"\nexperiment = "l1-basics"\nduration = 8.0\n'
 ILC = 'name = "i"\ntitle = "I"\nexperiment = "ilc"\n'
+SHARED = 'name = "s"\ntitle = "S"\nexperiment = "shared-trajectory"\n'
+NOMINAL = '[[fleet]]\nname = "nominal"\n'
 DEEP = "duration = 1.0\nx = " + "{a = " * 1000 + "1" + "}" * 1000 + "\n"
 
 
@@ -689,6 +691,41 @@ CASES = {
         lesson_text(ILC + "iterations = 1000000\n"),
         "iterations",
         "must be <= 30",
+    ),
+    "shared-learn-from-not-ilc": (
+        lesson_text(SHARED + 'learn_from = "step"\n' + NOMINAL),
+        "learn_from",
+        "is a 'compare' lesson; it must be an 'ilc' lesson",
+    ),
+    "shared-learn-from-missing": (
+        lesson_text(SHARED + 'learn_from = "no-such-lesson"\n' + NOMINAL),
+        "learn_from",
+        "no such lesson",
+    ),
+    "shared-works-below-above-one": (
+        lesson_text(SHARED + "works_below = 1.5\n" + NOMINAL),
+        "works_below",
+        "must be <= 1",
+    ),
+    "shared-vehicle-cannot-hover": (
+        lesson_text(SHARED + NOMINAL + '[[fleet]]\nname = "far out"\nr_off = [0.12, 0.0, 0.0]\n'),
+        "fleet[1].r_off",
+        "this vehicle cannot hover",
+    ),
+    "shared-vehicle-no-rigid-body": (
+        lesson_text(SHARED + '[[fleet]]\nname = "flat"\ninertia_change = [-0.2, -0.2, 0.0]\n'),
+        "fleet[0].inertia_change",
+        "triangle inequality",
+    ),
+    "shared-vehicle-name-twice": (
+        lesson_text(SHARED + NOMINAL + NOMINAL),
+        "fleet[1].name",
+        "another vehicle has this name",
+    ),
+    "shared-fleet-too-large": (
+        lesson_text(SHARED + "".join(f'[[fleet]]\nname = "v{i}"\n' for i in range(41))),
+        "fleet",
+        "at most 40 fit",
     ),
     "load-map-too-fine": (
         lesson_text('name = "l"\ntitle = "L"\nexperiment = "load-limits"\nn_points = 200001\n'),
