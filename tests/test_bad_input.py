@@ -378,6 +378,40 @@ CASES = {
         "f.toml, line 2",
         "gone.py: file: no such file",
     ),
+    "wind-speed-negative": (
+        lambda: scenario_from_text("duration = 5\n[wind]\nspeed = -2.0\n", "f.toml"),
+        "f.toml, line 3",
+        "wind.speed = -2.0: must be >= 0 m/s",
+    ),
+    "wind-turbulence-unknown": (
+        lambda: scenario_from_text(
+            'duration = 5\n[wind]\nspeed = 2.0\nturbulence = "gale"\n', "f.toml"
+        ),
+        "f.toml, line 4",
+        "wind.turbulence = 'gale': choose one of none, light, moderate, severe",
+    ),
+    "wind-turbulence-without-wind": (
+        lambda: scenario_from_text('duration = 5\n[wind]\nturbulence = "light"\n', "f.toml"),
+        "wind.speed",
+        "turbulence needs a steady wind > 0 m/s to carry the gusts past the vehicle",
+    ),
+    "wind-level-and-w20": (
+        lambda: scenario_from_text(
+            'duration = 5\n[wind]\nspeed = 2.0\nturbulence = "light"\nw20 = 4.0\n', "f.toml"
+        ),
+        "wind.w20",
+        "give a turbulence level or w20, not both",
+    ),
+    "wind-altitude-too-high": (
+        lambda: scenario_from_text("duration = 5\n[wind]\naltitude = 500.0\n", "f.toml"),
+        "wind.altitude",
+        "1000 ft: the low-altitude model's top",
+    ),
+    "wind-unknown-key": (
+        lambda: scenario_from_text("duration = 5\n[wind]\nsped = 2.0\n", "f.toml"),
+        "f.toml, line 3",
+        "wind.sped = 2.0: unknown key; allowed here: altitude, direction, seed, speed",
+    ),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),
         "front matter",

@@ -16,8 +16,11 @@ nu = [v_B; omega_B],
 
 where M is the 6x6 mass matrix of eq. 4.32, f_g the gravity wrench about O_B (4.34-4.35),
 g_i the rotor wrench columns (4.36) and u_i = F_i the rotor forces. ``f_ext`` collects what
-the thesis leaves out but a lab needs: linear rotor drag and an external force/torque input
-(a suspended payload, wind, a push), all as a body-frame wrench about O_B.
+the thesis leaves out but a lab needs: linear rotor drag on the velocity through the air
+(``-diag(d) (v_B - C_BI w_I)`` at O_B, with the wind ``w_I`` of :mod:`lab.model.wind`) and an
+external force/torque input (a suspended payload, a push), all as a body-frame wrench about
+O_B. A force at O_B enters the mass matrix about O_B like any other, so with an offset CG it
+also turns the vehicle (its moment about the CG is ``-r_off x f``).
 
 The functions marked ``@njit`` are the simulator's truth. They avoid allocations so that the
 loop runs far faster than real time. The vehicle is passed as a flat array (see
@@ -129,19 +132,23 @@ def to_inertial(c: tuple, u: float, v: float, w: float) -> tuple[float, float, f
 
 @njit(cache=True)
 def derivative(
-    x: np.ndarray, F: np.ndarray, P: np.void, ext_B: np.ndarray, out: np.ndarray
-) -> None:
-    """Write x_dot into ``out`` for rotor forces ``F`` (4) [N] and external wrench ``ext_B``.
+    x: np.ndarray, F: np.ndarray, P: np.void, ext_B: np.ndarray, wind_I: np.ndarray,
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    """Write x_dot into ``out`` for rotor forces ``F`` (4) [N], external wrench ``ext_B`` and
+    wind ``wind_I``.
 
     Args:
         x: state (12), see the module docstring.
         F: rotor forces F_1..F_4 [N] (the thesis's u_i).
         P: packed vehicle (:func:`pack_vehicle`).
         ext_B: external wrench about O_B in body components, [force (3) N, torque (3) N m].
+        wind_I: the air's velocity at the vehicle, inertial components [m/s] (3; zeros: calm).
         out: 12 entries, overwritten with x_dot.
     """
     cf, sf, ct, st, cp, sp = attitude_trig(x)
-    derivative_at(x, F, P, ext_B, out, cf, sf, ct, st, dcm_from_trig(cf, sf, ct, st, cp, sp))
+    c = dcm_from_trig(cf, sf, ct, st, cp, sp)
+    derivative_at(x, F, P, ext_B, wind_I, out, cf, sf, ct, st, c)
 
 
 @njit(cache=True)
@@ -152,8 +159,8 @@ def attitude_trig(x: np.ndarray) -> tuple[float, float, float, float, float, flo
 
 @njit(cache=True)
 def derivative_at(
-    x: np.ndarray, F: np.ndarray, P: np.void, ext_B: np.ndarray, out: np.ndarray,
-    cf: float, sf: float, ct: float, st: float, c: tuple,
+    x: np.ndarray, F: np.ndarray, P: np.void, ext_B: np.ndarray, wind_I: np.ndarray,
+    out: np.ndarray, cf: float, sf: float, ct: float, st: float, c: tuple,
 ) -> None:  # fmt: skip
     """:func:`derivative` given the attitude's trigonometry and ``c`` = C_BI (one
     evaluation shares them with the pendulum's string force)."""
@@ -202,10 +209,15 @@ def derivative_at(
     b3 += l * (F[1] - F[3])
     b4 += l * (F[2] - F[0])
     b5 += gam * (F[0] - F[1] + F[2] - F[3])
-    # linear rotor drag (acts at O_B) and the external wrench
-    b0 += -P.drag[0] * u + ext_B[0]
-    b1 += -P.drag[1] * v + ext_B[1]
-    b2 += -P.drag[2] * w + ext_B[2]
+    # linear rotor drag on the velocity through the air (acts at O_B; docs/wind.md §5) and
+    # the external wrench; in calm air the drag is -d v_B itself, with no wind arithmetic
+    ua, va, wa = u, v, w
+    if wind_I[0] != 0.0 or wind_I[1] != 0.0 or wind_I[2] != 0.0:
+        wu, wv, ww = to_body(c, wind_I[0], wind_I[1], wind_I[2])
+        ua, va, wa = u - wu, v - wv, w - ww
+    b0 += -P.drag[0] * ua + ext_B[0]
+    b1 += -P.drag[1] * va + ext_B[1]
+    b2 += -P.drag[2] * wa + ext_B[2]
     b3 += ext_B[3]
     b4 += ext_B[4]
     b5 += ext_B[5]
@@ -262,6 +274,7 @@ def full_derivative(
     F: np.ndarray,
     P: np.void,
     ext_B: np.ndarray,
+    wind_I: np.ndarray,
     out: np.ndarray,
     ext_total: np.ndarray,
 ) -> None:
@@ -269,7 +282,8 @@ def full_derivative(
 
     The bob is a point mass on a string from the attachment point ``pend_attach`` (body
     frame): it feels gravity and the string tension; the airframe feels the opposite
-    tension at the attachment point, as a force and a torque about O_B.
+    tension at the attachment point, as a force and a torque about O_B. The wind acts on
+    the airframe's drag only (the bob has none).
     """
     for i in range(6):
         ext_total[i] = ext_B[i]
@@ -296,7 +310,7 @@ def full_derivative(
         else:
             for i in range(12, x.shape[0]):
                 out[i] = 0.0
-    derivative_at(x, F, P, ext_total, out, cf, sf, ct, st, c)
+    derivative_at(x, F, P, ext_total, wind_I, out, cf, sf, ct, st, c)
 
 
 @njit(cache=True)
@@ -305,43 +319,45 @@ def rk4_step(
     F: np.ndarray,
     P: np.void,
     ext_B: np.ndarray,
+    wind_I: np.ndarray,
     dt: float,
     work: np.ndarray,
 ) -> None:
     """Advance ``x`` in place by one classical Runge-Kutta step of ``dt`` seconds.
 
-    Rotor forces and the external wrench are held constant over the step (zero-order hold).
+    Rotor forces, the external wrench and the wind ``wind_I`` (F_I, m/s) are held constant
+    over the step (zero-order hold).
     ``x`` is the rigid body (12) or the rigid body with a pendulum bob (18, see
     :func:`full_derivative`). ``work`` is a (6, n) scratch array with n = len(x).
     """
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
     if x.shape[0] == 12 or P.pend_m <= 0.0:
         # the rigid body alone (no bob hangs): 12 states, no string force, and half the work
-        derivative(x, F, P, ext_B, k1)
+        derivative(x, F, P, ext_B, wind_I, k1)
         for i in range(12):
             xt[i] = x[i] + 0.5 * dt * k1[i]
-        derivative(xt, F, P, ext_B, k2)
+        derivative(xt, F, P, ext_B, wind_I, k2)
         for i in range(12):
             xt[i] = x[i] + 0.5 * dt * k2[i]
-        derivative(xt, F, P, ext_B, k3)
+        derivative(xt, F, P, ext_B, wind_I, k3)
         for i in range(12):
             xt[i] = x[i] + dt * k3[i]
-        derivative(xt, F, P, ext_B, k4)
+        derivative(xt, F, P, ext_B, wind_I, k4)
         for i in range(12):
             x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         return
     n = x.shape[0]
     ext = work[5, :6]
-    full_derivative(x, F, P, ext_B, k1, ext)
+    full_derivative(x, F, P, ext_B, wind_I, k1, ext)
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k1[i]
-    full_derivative(xt, F, P, ext_B, k2, ext)
+    full_derivative(xt, F, P, ext_B, wind_I, k2, ext)
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k2[i]
-    full_derivative(xt, F, P, ext_B, k3, ext)
+    full_derivative(xt, F, P, ext_B, wind_I, k3, ext)
     for i in range(n):
         xt[i] = x[i] + dt * k3[i]
-    full_derivative(xt, F, P, ext_B, k4, ext)
+    full_derivative(xt, F, P, ext_B, wind_I, k4, ext)
     for i in range(n):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -356,12 +372,15 @@ def state_derivative(
     gravity: float = G_EARTH,
     ext_B: np.ndarray | None = None,
     drag_B: np.ndarray | None = None,
+    wind_I: np.ndarray | None = None,
 ) -> np.ndarray:
-    """x_dot of eq. 4.40 (plus optional drag and external wrench), as a new array."""
+    """x_dot of eq. 4.40 (plus optional drag, wind [m/s, F_I] and external wrench), as a
+    new array."""
     P = pack_vehicle(mass, arm_length, gamma, drag_B=drag_B, gravity=gravity)
     out = np.zeros(12)
     ext = np.zeros(6) if ext_B is None else np.asarray(ext_B, dtype=float)
-    derivative(np.asarray(x, dtype=float), np.asarray(forces, dtype=float), P, ext, out)
+    wind = np.zeros(3) if wind_I is None else np.asarray(wind_I, dtype=float)
+    derivative(np.asarray(x, dtype=float), np.asarray(forces, dtype=float), P, ext, wind, out)
     return out
 
 

@@ -40,12 +40,14 @@ from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.model.records import records
+from lab.model.wind import WindParams
 from lab.sim import kernel as K
 from lab.sim.events import Attach, Push
 from lab.sim.reference import Reference
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
 from lab.sim.sensors import NoiseStream
+from lab.sim.wind import WindStream
 
 #: width of the signal record: the built-in controllers' 15 (and one spare) at least
 MIN_SIGNALS = 16
@@ -258,6 +260,7 @@ class Flight:
         )
         self._reset_controller()
         self._noise = NoiseStream(sc.sensor, sc.seed)
+        self._wind = WindStream(sc.wind, self.dt)
         self._logs: list[tuple[np.ndarray, ...]] = []
         #: what stopped the controller, if it failed (a ControllerError)
         self.error: ControllerError | None = None
@@ -266,6 +269,11 @@ class Flight:
     def x(self) -> np.ndarray:
         """The truth state (18: rigid body, bob) — for display; controllers never see it."""
         return self.state.x
+
+    @property
+    def wind_I(self) -> np.ndarray:
+        """The wind at the vehicle at the last step flown, F_I [m/s] (for display)."""
+        return self._wind.last.copy()
 
     @property
     def F_act(self) -> np.ndarray:
@@ -338,6 +346,7 @@ class Flight:
         ref = self._reference_rows(k0, n, int(clock.n_commands[0]))
         j0 = int(clock.n_samples[0])
         noise = self._noise.draw(_count_multiples(k0, k1, self.sensor_every))
+        wind = self._wind.draw(n)
         n_log = _count_multiples(k0, k1, self.log_every)
         logs = K.FlightLog(
             np.zeros(n_log),
@@ -351,14 +360,14 @@ class Flight:
         written = 0
         step, waiting, n_samples = clock.step, clock.waiting, clock.n_samples
         with contextlib.suppress(ControllerError):  # the flight stops; self.error says why
-            written = K.advance(n, self.plan, self.state, self.ctrl_kernel, ref, noise, logs)
+            written = K.advance(n, self.plan, self.state, self.ctrl_kernel, ref, noise, wind, logs)
             while waiting[0]:  # a command tick for a controller stepped in Python
                 done = int(step[0]) - k0
                 self._call_controller(ref[done])
                 part = K.FlightLog(*(a[written:] for a in logs))
                 written += K.advance(
                     n - done, self.plan, self.state, self.ctrl_kernel, ref[done:],
-                    noise[int(n_samples[0]) - j0 :], part,
+                    noise[int(n_samples[0]) - j0 :], wind[done:], part,
                 )  # fmt: skip
         self.last_logs = tuple(a[:written] for a in logs)
         if self.keep_logs:
@@ -485,6 +494,15 @@ class Flight:
             self.state = self.state._replace(cmd_link=np.tile(self.state.cmd, (steps, 1)))
         self.plan = self.plan._replace(onboard=kernel)
         self.scenario = dataclasses.replace(self.scenario, onboard=onboard)
+
+    def set_wind(self, wind: WindParams) -> None:
+        """Fly in another wind from now on (validated by :class:`WindParams`). The gusts
+        start again from their stationary state, drawn from the new wind's seed."""
+        if not isinstance(wind, WindParams):
+            raise ParameterError("wind", wind, "must be a WindParams")
+        stream = WindStream(wind, self.dt)
+        self._wind = stream
+        self.scenario = dataclasses.replace(self.scenario, wind=wind)
 
     def set_reference(self, reference: Reference) -> None:
         """Fly a new reference from now on (its clock is the flight's clock)."""

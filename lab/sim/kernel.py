@@ -16,8 +16,9 @@ default). Inside, on their own clocks:
 - every ``onboard_every`` steps the onboard controller turns the received commands and the
   fresh sample into rotor forces;
 - the rotor forces pass a first-order motor lag (exact for a held command) and the truth is
-  advanced by one RK4 step; truth vehicles switch at event steps (payload attached or
-  dropped), while the controllers keep their own model.
+  advanced by one RK4 step in the step's wind (pre-drawn like the noise,
+  :class:`lab.sim.wind.WindStream`); truth vehicles switch at event steps (payload attached
+  or dropped), while the controllers keep their own model.
 
 The flight stops early with a code (:data:`STOP_REASONS`) when the vehicle hits the ground,
 approaches the Euler singularity, diverges or produces a non-finite number, or leaves the
@@ -260,12 +261,15 @@ def advance(
     controller: BuiltinKernel,
     ref: np.ndarray,
     noise: np.ndarray,
+    wind: np.ndarray,
     log: FlightLog,
 ) -> int:
     """Fly up to ``n_steps`` steps from ``state``; return the log rows written.
 
     ``ref`` holds one reference row per step of this call, ``noise`` one noise row per
-    sensor sample of this call (the first belongs to sample ``clock.n_samples``). The
+    sensor sample of this call (the first belongs to sample ``clock.n_samples``), ``wind``
+    the air's velocity at the vehicle [m/s, F_I] per step of this call, or no rows in calm
+    air. The
     flight stops early when ``clock.stop`` becomes a stop code. With a controller of kind
     ``KIND_EXTERNAL`` the call also returns at a command tick, with ``clock.waiting`` set
     and the controller's measurement in ``state.delayed``; the next call resumes that
@@ -277,6 +281,8 @@ def advance(
     meas_buf = state.meas_buf
     work = np.zeros((6, x.shape[0]))
     ext_B = np.zeros(6)
+    calm = np.zeros(3)
+    windy = wind.shape[0] > 0
     n_buf = meas_buf.shape[0]
     n_link = state.cmd_link.shape[0]
     j0 = clock.n_samples
@@ -362,7 +368,7 @@ def advance(
             else:
                 state.F_act[r] = target
         external_wrench(x, k, plan.pulses, ext_B)
-        rk4_step(x, state.F_act, P, ext_B, plan.dt, work)
+        rk4_step(x, state.F_act, P, ext_B, wind[i] if windy else calm, plan.dt, work)
         clock.step = k + 1
         code = check_flight(x, plan.volume)
         if code != STOP_RUNNING:

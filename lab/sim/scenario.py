@@ -24,6 +24,7 @@ from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
+from lab.model.wind import WindParams
 from lab.sim.events import Attach, Detach, Event, Hang, Push
 from lab.sim.reference import Hold, Reference
 from lab.sim.sensors import SensorParams
@@ -146,6 +147,8 @@ class Scenario:
         rates: loop rates.
         sensor: motion-capture noise and latency.
         seed: seed of the sensor noise.
+        wind: the steady wind and turbulence the true vehicle flies in (default: calm;
+            :class:`lab.model.wind.WindParams`); the controllers' model knows nothing of it.
         onboard: onboard-controller gains and command limits.
         baseline: baseline-controller gains.
         l1: L1 architecture tuning; default: the thesis's tuned values of the architecture
@@ -169,6 +172,7 @@ class Scenario:
     rates: Rates = field(default_factory=Rates)
     sensor: SensorParams = field(default_factory=SensorParams)
     seed: int = 0
+    wind: WindParams = field(default_factory=WindParams)
     onboard: OnboardParams = field(default_factory=OnboardParams)
     baseline: BaselineParams = field(default_factory=BaselineParams)
     l1: L1Config | None = None
@@ -201,6 +205,8 @@ class Scenario:
             raise ParameterError("gravity", self.gravity, "must be a finite number >= 0")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", self.seed, "must be a whole number >= 0")
+        if not isinstance(self.wind, WindParams):
+            raise ParameterError("wind", self.wind, "must be a WindParams")
         if self.drag_B is not None:
             linear_drag(self.drag_B, "drag_B")
         forces = np.asarray(self.fixed_forces, dtype=float)

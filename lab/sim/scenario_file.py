@@ -26,6 +26,7 @@ from lab.model.airframe import Airframe, linear_drag, load_airframe
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
+from lab.model.wind import WindParams
 from lab.resources import scenarios_dir
 from lab.sim.events import Attach, Detach, Hang, Push
 from lab.sim.reference import Hold, Reference, Steps, Waypoints
@@ -59,7 +60,7 @@ _MISSING = object()
 _TOP = {
     "name", "description", "controller", "duration", "seed", "gravity", "fixed_forces",
     "vehicle", "model", "reference", "events", "rates", "sensor", "initial", "volume",
-    "onboard", "baseline", "l1",
+    "onboard", "baseline", "l1", "wind",
 }  # fmt: skip
 _L1 = {
     "omega_c", "m", "Gamma", "sigma_max", "epsilon", "law", "filter_order", "K",
@@ -324,6 +325,27 @@ def _events(r: _Reader, raw: object, airframe: Airframe) -> tuple:
     return tuple(events)
 
 
+def _wind(r: _Reader, data: dict[str, Any]) -> WindParams:
+    """The [wind] table: steady wind (speed [m/s], direction [deg]) and turbulence (a
+    level, or w20 [m/s]), its height and seed; every value checked by :class:`WindParams`."""
+    table = r.section(data, "wind")
+    r.check_keys(table, set(WindParams.__dataclass_fields__), "wind")
+    kwargs: dict[str, Any] = {
+        k: r.number(table, k, "wind")
+        for k in ("speed", "direction", "w20", "altitude")
+        if k in table
+    }
+    if "turbulence" in table and not isinstance(table["turbulence"], str):
+        raise r.error("wind.turbulence", table["turbulence"], "must be a level name in quotes")
+    for key in ("turbulence", "seed"):
+        if key in table:
+            kwargs[key] = table[key]
+    try:
+        return WindParams(**kwargs)
+    except ParameterError as exc:
+        raise r.error(exc.name, exc.value, exc.reason) from None
+
+
 def _l1_section(r: _Reader, data: dict[str, Any], controller: str) -> L1Config | None:
     """The [l1] table: per-axis lists of three (x, y, z) or one value for all axes."""
     table = r.section(data, "l1")
@@ -453,6 +475,7 @@ def scenario_from_data(
         "controller": controller,
         "duration": duration,
         "seed": seed,
+        "wind": _wind(r, data),
         "gravity": r.number(data, "gravity", "", 9.81),
         "reference": _reference(r, r.section(data, "reference")),
         "events": _events(r, data.get("events", []), airframe),

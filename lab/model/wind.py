@@ -1,0 +1,210 @@
+"""The air the vehicle flies in: a steady wind plus Dryden turbulence (docs/wind.md).
+
+The wind is the air's velocity ``w_I`` [m/s] in the inertial frame at the vehicle. It acts
+through the rotor drag: the linear drag of the dynamics, ``-diag(d) v_B`` at O_B, becomes
+``-diag(d) (v_B - C_BI w_I)`` (:func:`lab.model.dynamics.derivative_at`), so a steady wind
+pushes with ``d (w - v)`` and, at an offset CG, also turns the vehicle (a force at O_B has a
+moment ``-r_off x f`` about the CG).
+
+``w_I`` is the steady wind (``speed`` towards ``direction``) plus the turbulence of the
+MIL-F-8785C / MIL-HDBK-1797 low-altitude Dryden model: three independent gust components
+along the mean wind (``u``), across it (``v``, to its left) and up (``w``), each white noise
+through a shaping filter ``H_u``, ``H_v``, ``H_w`` whose scale lengths and intensities follow
+from the height and from the wind speed at 20 ft (6.1 m), ``W20``, that names the level
+(docs/wind.md §2-§3). The filters are realised at the dynamics step in
+:mod:`lab.sim.wind` (seeded, deterministic, chunk by chunk).
+
+Units: m, s, m/s; ``direction`` in degrees (docs/wind.md §1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lab.model.errors import ParameterError
+
+#: one foot [m] and one knot [m/s] (the military forms are written in feet and knots)
+FT = 0.3048
+KNOT = 1852.0 / 3600.0
+#: the low-altitude forms hold from 10 ft to 1000 ft; below 10 ft the lab uses 10 ft
+ALTITUDE_MIN = 10.0 * FT
+ALTITUDE_MAX = 1000.0 * FT
+#: W20, the wind speed at 20 ft [m/s] that sets the intensities of each level (docs/wind.md §3)
+LEVELS = {"none": 0.0, "light": 15.0 * KNOT, "moderate": 30.0 * KNOT, "severe": 45.0 * KNOT}
+
+
+@dataclass(frozen=True)
+class WindParams:
+    """The wind of a flight (default: calm).
+
+    Attributes:
+        speed: steady wind at the flight height [m/s], horizontal, >= 0.
+        direction: where the steady wind blows **towards** [deg], measured from +x_I
+            towards +y_I (0: along +x, 90: along +y).
+        turbulence: the Dryden level, one of :data:`LEVELS` ("none", "light", "moderate",
+            "severe"): it names the W20 that sets the intensities.
+        w20: instead of a level, the wind speed at 20 ft [m/s] that sets the intensities
+            (sigma_w = 0.1 W20); None: the level's.
+        altitude: the height [m] the scale lengths and intensities are taken at (the
+            flight's height; below 10 ft = 3.05 m the forms are not defined and 10 ft is
+            used); at most 1000 ft = 304.8 m (above it the forms are others).
+        seed: seed of the gusts: the same seed, the same gusts (a stream of its own,
+            independent of the sensor noise's seed).
+    """
+
+    speed: float = 0.0
+    direction: float = 0.0
+    turbulence: str = "none"
+    w20: float | None = None
+    altitude: float = 1.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "direction", "altitude"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ParameterError(f"wind.{name}", v, "must be a finite number")
+        if self.speed < 0:
+            raise ParameterError(
+                "wind.speed", self.speed, "must be >= 0 m/s (turn the direction instead)"
+            )
+        if self.turbulence not in LEVELS:
+            raise ParameterError(
+                "wind.turbulence", self.turbulence, f"choose one of {', '.join(LEVELS)}"
+            )
+        if self.w20 is not None:
+            w = self.w20
+            if isinstance(w, bool) or not isinstance(w, int | float) or not math.isfinite(w):
+                raise ParameterError("wind.w20", w, "must be a finite number of m/s")
+            if w <= 0:
+                raise ParameterError("wind.w20", w, "must be > 0 m/s (leave it out for calm air)")
+            if self.turbulence != "none":
+                level = LEVELS[self.turbulence]
+                raise ParameterError(
+                    "wind.w20", w, f"give a turbulence level or w20, not both "
+                    f"(turbulence = {self.turbulence!r} sets W20 = {level:.2f} m/s)",
+                )  # fmt: skip
+        if not 0.0 < self.altitude <= ALTITUDE_MAX:
+            raise ParameterError(
+                "wind.altitude", self.altitude,
+                f"must be > 0 and <= {ALTITUDE_MAX:g} m (1000 ft: the low-altitude model's top)",
+            )  # fmt: skip
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError("wind.seed", self.seed, "must be a whole number >= 0")
+        if self.turbulent and self.speed <= 0:
+            raise ParameterError(
+                "wind.speed", self.speed,
+                "turbulence needs a steady wind > 0 m/s to carry the gusts past the vehicle "
+                "(the gusts' time scale is the scale length / speed; docs/wind.md §4)",
+            )  # fmt: skip
+
+    @property
+    def W20(self) -> float:
+        """The wind speed at 20 ft [m/s] that sets the intensities (0: no turbulence)."""
+        return float(self.w20) if self.w20 is not None else LEVELS[self.turbulence]
+
+    @property
+    def turbulent(self) -> bool:
+        return self.W20 > 0.0
+
+    @property
+    def calm(self) -> bool:
+        """No wind at all: the flight is the flight without a wind (bit for bit)."""
+        return self.speed == 0.0 and not self.turbulent
+
+    def axes_I(self) -> np.ndarray:
+        """The gusts' axes in F_I, rows u (along the steady wind), v (to its left), w (up)."""
+        a = math.radians(self.direction)
+        c, s = math.cos(a), math.sin(a)
+        return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def steady_I(self) -> np.ndarray:
+        """The steady wind, F_I [m/s]."""
+        return self.speed * self.axes_I()[0]
+
+    def dryden(self) -> Dryden | None:
+        """The turbulence's Dryden forms at this height and W20 (None without turbulence)."""
+        if not self.turbulent:
+            return None
+        return Dryden.low_altitude(self.altitude, self.W20, self.speed)
+
+
+@dataclass(frozen=True)
+class Dryden:
+    """The Dryden forms of one wind: intensities, scale lengths and the carrying speed.
+
+    Attributes:
+        sigma_u, sigma_v, sigma_w: gust intensities (standard deviations) [m/s].
+        L_u, L_v, L_w: scale lengths [m].
+        V: the speed that carries the frozen turbulence past the vehicle [m/s].
+    """
+
+    sigma_u: float
+    sigma_v: float
+    sigma_w: float
+    L_u: float
+    L_v: float
+    L_w: float
+    V: float
+
+    @classmethod
+    def low_altitude(cls, altitude: float, W20: float, V: float) -> Dryden:
+        """The MIL-F-8785C / MIL-HDBK-1797 low-altitude forms (docs/wind.md §2).
+
+        With h the height in feet (at least 10 ft): L_w = h, L_u = L_v = h / (0.177 +
+        0.000823 h)^1.2; sigma_w = 0.1 W20, sigma_u = sigma_v = sigma_w / (0.177 + 0.000823
+        h)^0.4.
+        """
+        h = max(altitude, ALTITUDE_MIN) / FT
+        a = 0.177 + 0.000823 * h
+        L_w = h * FT
+        L_uv = h / a**1.2 * FT
+        sigma_w = 0.1 * W20
+        sigma_uv = sigma_w / a**0.4
+        return cls(sigma_uv, sigma_uv, sigma_w, L_uv, L_uv, L_w, V)
+
+    @property
+    def sigmas(self) -> np.ndarray:
+        return np.array([self.sigma_u, self.sigma_v, self.sigma_w])
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.array([self.L_u, self.L_v, self.L_w])
+
+    def break_frequencies(self) -> np.ndarray:
+        """V / L of u, v, w [rad/s]: the poles of the shaping filters."""
+        return self.V / self.lengths
+
+    def transfer_functions(self) -> tuple[tuple[list[float], list[float]], ...]:
+        """(numerator, denominator) of H_u, H_v, H_w in s, for unit-intensity white noise.
+
+        H_u = sigma_u sqrt(2 T_u) / (1 + T_u s), H_{v,w} = sigma sqrt(T) (1 + sqrt(3) T s) /
+        (1 + T s)^2, with T = L / V [s]: driven by white noise of intensity 1
+        (E[n(t) n(t + tau)] = delta(tau)) each output has the spectrum of :meth:`psd` and
+        the variance sigma^2 (docs/wind.md §2).
+        """
+        T_u, T_v, T_w = self.lengths / self.V
+        out = [([self.sigma_u * math.sqrt(2.0 * T_u)], [T_u, 1.0])]
+        for sigma, T in ((self.sigma_v, T_v), (self.sigma_w, T_w)):
+            k = sigma * math.sqrt(T)
+            out.append(([k * math.sqrt(3.0) * T, k], [T * T, 2.0 * T, 1.0]))
+        return tuple(out)
+
+    def psd(self, f: np.ndarray) -> np.ndarray:
+        """One-sided power spectral densities of u, v, w [(m/s)^2/Hz] at frequencies ``f``
+        [Hz], shape (len(f), 3): each integrates to sigma^2 over 0 <= f < inf.
+
+        The military forms in time frequency omega = 2 pi f (rad/s, one-sided):
+        Phi_u = sigma_u^2 (2 T_u / pi) / (1 + (T_u omega)^2), Phi_{v,w} = sigma^2 (T / pi)
+        (1 + 3 (T omega)^2) / (1 + (T omega)^2)^2; per Hz, 2 pi Phi.
+        """
+        w = 2.0 * math.pi * np.asarray(f, dtype=float)[:, None]
+        T = self.lengths / self.V
+        x2 = (T * w) ** 2
+        s2 = self.sigmas**2
+        phi_u = s2[0] * 2.0 * T[0] / math.pi / (1.0 + x2[:, 0])
+        phi_vw = s2[1:] * T[1:] / math.pi * (1.0 + 3.0 * x2[:, 1:]) / (1.0 + x2[:, 1:]) ** 2
+        return 2.0 * math.pi * np.column_stack([phi_u, phi_vw])

@@ -1,0 +1,170 @@
+"""The wind of a flight, step by step: the Dryden filters discretised exactly at the
+dynamics step and driven by a seeded stream of their own (docs/wind.md §4).
+
+The three shaping filters of :meth:`lab.model.wind.Dryden.transfer_functions` are put in
+state space (scipy.signal) as one block-diagonal system ``x_dot = A x + B n``, ``y = C x``
+(5 states: one for u, two each for v and w) driven by unit-intensity white noise ``n``.
+Its exact discretisation at the step ``dt`` (Van Loan's matrix exponential) is
+``x_{k+1} = Phi x_k + G z_k`` with ``z_k`` standard normal and ``G G^T = Q_d = int_0^dt
+e^{A s} B B^T e^{A^T s} ds``: the sampled gusts have exactly the autocovariance of the
+continuous ones at the sample times, whatever ``dt``. The state starts in its stationary
+distribution (``P`` from the Lyapunov equation ``A P + P A^T + B B^T = 0``), so the gusts
+have their full intensity from t = 0.
+
+:class:`WindStream` draws the wind of the next ``n`` dynamics steps at a time, like the
+sensor noise (:class:`lab.sim.sensors.NoiseStream`): drawing in one block or in several
+gives the same numbers, so a flight is bit-identical however it is cut into chunks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from lab.model.wind import WindParams
+
+#: the spawn key of the gusts' random stream: the same seed as the sensor's gives another
+#: stream (numpy SeedSequence), so gusts and sensor noise are independent
+WIND_STREAM = 0x77696E64
+
+
+@dataclass(frozen=True)
+class DiscreteDryden:
+    """The exact discretisation of the three shaping filters at one step.
+
+    Attributes:
+        dt: the step [s].
+        A, B, C: the continuous block-diagonal state space (5 states, 3 inputs, 3 outputs).
+        Phi: e^{A dt}.
+        G: lower-triangular factor of the step's noise covariance Q_d.
+        P_factor: lower-triangular factor of the stationary state covariance P.
+    """
+
+    dt: float
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    Phi: np.ndarray
+    G: np.ndarray
+    P_factor: np.ndarray
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[0]
+
+
+def discretise(transfer_functions: tuple, dt: float) -> DiscreteDryden:
+    """Exact discretisation at ``dt`` [s] of the shaping filters ``(num, den)`` in s (each
+    strictly proper, driven by its own unit-intensity white noise)."""
+    from scipy import signal  # only a turbulent flight needs it (and it takes a second)
+    from scipy.linalg import block_diag, cholesky, expm, solve_continuous_lyapunov
+
+    blocks = [signal.tf2ss(num, den) for num, den in transfer_functions]
+    if any(np.any(D != 0.0) for _, _, _, D in blocks):
+        raise ValueError("a shaping filter must be strictly proper (white noise has no variance)")
+    A = block_diag(*(b[0] for b in blocks))
+    B = block_diag(*(b[1] for b in blocks))
+    C = block_diag(*(b[2] for b in blocks))
+    n = A.shape[0]
+    BBt = B @ B.T
+    van_loan = np.zeros((2 * n, 2 * n))
+    van_loan[:n, :n] = -A
+    van_loan[:n, n:] = BBt
+    van_loan[n:, n:] = A.T
+    E = expm(van_loan * dt)
+    Phi = E[n:, n:].T
+    Qd = Phi @ E[:n, n:]
+    P = solve_continuous_lyapunov(A, -BBt)
+    return DiscreteDryden(
+        dt=dt,
+        A=A,
+        B=B,
+        C=C,
+        Phi=Phi,
+        G=cholesky(0.5 * (Qd + Qd.T), lower=True),
+        P_factor=cholesky(0.5 * (P + P.T), lower=True),
+    )
+
+
+@njit(cache=True)
+def dryden_run(
+    Phi: np.ndarray,
+    G: np.ndarray,
+    C: np.ndarray,
+    x: np.ndarray,
+    z: np.ndarray,
+    axes: np.ndarray,
+    steady: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Write the wind of ``len(z)`` steps into ``out`` (n, 3), F_I [m/s], and advance the
+    filter state ``x`` in place.
+
+    Row i is ``steady + axes^T (C x_i)`` (the gusts u, v, w along the rows of ``axes``),
+    then ``x_{i+1} = Phi x_i + G z_i``.
+    """
+    n = x.shape[0]
+    gust = np.zeros(3)
+    xn = np.zeros(n)
+    for i in range(z.shape[0]):
+        for r in range(3):
+            acc = 0.0
+            for c in range(n):
+                acc += C[r, c] * x[c]
+            gust[r] = acc
+        for k in range(3):
+            out[i, k] = (
+                steady[k] + axes[0, k] * gust[0] + axes[1, k] * gust[1] + axes[2, k] * gust[2]
+            )
+        for r in range(n):
+            acc = 0.0
+            for c in range(n):
+                acc += Phi[r, c] * x[c]
+            for c in range(r + 1):
+                acc += G[r, c] * z[i, c]
+            xn[r] = acc
+        for r in range(n):
+            x[r] = xn[r]
+
+
+class WindStream:
+    """The wind at the vehicle, drawn step by step from the wind's own seeded stream.
+
+    Args:
+        params: the wind.
+        dt: the dynamics step [s] (the filters are discretised at it).
+    """
+
+    def __init__(self, params: WindParams, dt: float) -> None:
+        self.params = params
+        self.dt = dt
+        self._steady = params.steady_I()
+        self._axes = params.axes_I()
+        self._rng = np.random.default_rng(
+            np.random.SeedSequence(params.seed, spawn_key=(WIND_STREAM,))
+        )
+        dryden = params.dryden()
+        self.filter = None if dryden is None else discretise(dryden.transfer_functions(), dt)
+        self._x = np.zeros(0)
+        if self.filter is not None:
+            self._x = self.filter.P_factor @ self._rng.standard_normal(self.filter.n_states)
+        #: the wind at the last step drawn, F_I [m/s] (the steady wind before any draw)
+        self.last = self._steady.copy()
+
+    def draw(self, n_steps: int) -> np.ndarray:
+        """The wind of the next ``n_steps`` dynamics steps, F_I [m/s], shape (n_steps, 3);
+        shape (0, 3) in calm air (the loop then computes no wind at all)."""
+        if self.params.calm:
+            return np.zeros((0, 3))
+        out = np.empty((n_steps, 3))
+        if self.filter is None:
+            out[:] = self._steady
+        else:
+            z = self._rng.standard_normal((n_steps, self.filter.n_states))
+            f = self.filter
+            dryden_run(f.Phi, f.G, f.C, self._x, z, self._axes, self._steady, out)
+        if n_steps:
+            self.last = out[-1].copy()
+        return out
