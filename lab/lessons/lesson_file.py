@@ -52,6 +52,7 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
         "onset_ripple", "quick_condition_points", "quick_duration", "quick_onset_cutoffs",
         "ripple_window", "scenario", "window",
     ),
+    "wind": ("levels", "paths", "quick_duration", "quick_seeds", "scenario", "seeds", "variants"),
 }  # fmt: skip
 
 #: the scenario tables a compare lesson's ``[[sensitivity]]`` item may override
@@ -62,6 +63,7 @@ SENSITIVITY_TABLES = ("onboard", "sensor")
 CONDITIONAL_NOTES: dict[str, tuple[str, ...]] = {
     "compare": ("order_differs",),
     "tuning-contour": ("edge_minimum",),
+    "wind": ("expectation_fails",),
 }
 
 #: the lessons folder of the lab (override with L1LAB_LESSONS)

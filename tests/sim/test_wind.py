@@ -204,3 +204,12 @@ def test_a_steady_wind_drags_a_free_body_to_its_speed(ardrone):
     np.testing.assert_allclose(res.x[:, 6:9], want, rtol=0, atol=tol)
     np.testing.assert_allclose(res.x[:, 3:6], np.broadcast_to(euler, (len(t), 3)), rtol=0,
                                atol=roundoff(1.0, 16 * steps))  # fmt: skip
+
+
+def test_the_readme_scenario_example_reads_with_its_wind():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    block = text.split("## Writing a scenario")[1].split("```toml")[1].split("```")[0]
+    sc = scenario_from_text(block, "README.md")
+    assert sc.wind.turbulent and sc.wind.speed > 0
