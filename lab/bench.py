@@ -9,6 +9,10 @@ Figures, each a median over repeats (machines are shared: the ratios are what co
   + velocity-based L1);
 - ``rotorpy_realtime_factor``: the same flight in rotorpy (its own vehicle and SE3
   controller, at its default rate), in the same run, and ``ratio_vs_rotorpy``;
+- ``realtime_factor_wind``: the same flight in a 1.5 m/s wind with light Dryden turbulence
+  (:mod:`lab.sim.wind`: gusts drawn at every dynamics step), and ``wind_slowdown``, the
+  median of its time over the calm flight's, the two flown alternately so that both meet
+  the same load on a shared machine;
 - ``plugin_realtime_factor``: the same flight with a controller written in plain Python
   (:class:`PDPosition`, what a student writes: numpy on the measurement, no numba), called
   at 70 Hz between the compiled stretches of plant, onboard loop and sensors;
@@ -29,20 +33,43 @@ from typing import Any
 import numpy as np
 
 from lab.control.interface import Command, Controller, Signal
+from lab.model.wind import WindParams
 from lab.sim.flight import simulate
 from lab.sim.reference import Steps
 from lab.sim.scenario import Scenario
 
 
-def benchmark_scenario(controller: str = "l1_velocity", duration: float = 20.0) -> Scenario:
-    """Hover at 1 m, step 1 m in x, y and z at t = 5 s."""
+def benchmark_scenario(
+    controller: str = "l1_velocity", duration: float = 20.0, wind: WindParams | None = None
+) -> Scenario:
+    """Hover at 1 m, step 1 m in x, y and z at t = 5 s (in calm air by default)."""
     return Scenario(
         name="bench-hover-step",
         controller=controller,
         reference=Steps((0.0, 0.0, 1.0), (5.0,), ((1.0, 1.0, 2.0),)),
         duration=duration,
         seed=0,
+        wind=WindParams() if wind is None else wind,
     )
+
+
+#: the benchmark's wind: a light breeze with light turbulence
+BENCH_WIND = WindParams(speed=1.5, direction=30.0, turbulence="light")
+
+
+def wind_realtime_factors(repeats: int = 15) -> tuple[float, float]:
+    """The benchmark flight (velocity L1) in :data:`BENCH_WIND`: its median real-time
+    factor, and the median over pairs of its time over the calm flight's, the two flown
+    one after the other in each pair (a shared machine's load then hits both alike)."""
+    calm, windy = benchmark_scenario(), benchmark_scenario(wind=BENCH_WIND)
+    simulate(windy)  # the wind's compiled filter, loaded once
+    times, ratios = [], []
+    for _ in range(repeats):
+        t_calm = _median_time(lambda: simulate(calm), 1)
+        t_wind = _median_time(lambda: simulate(windy), 1)
+        times.append(t_wind)
+        ratios.append(t_wind / t_calm)
+    return windy.duration / float(np.median(times)), float(np.median(ratios))
 
 
 @dataclass(frozen=True)
@@ -113,6 +140,8 @@ class BenchReport:
 
     realtime_factor: float
     realtime_factor_baseline: float
+    realtime_factor_wind: float
+    wind_slowdown: float
     plugin_realtime_factor: float
     rotorpy_realtime_factor: float | None
     ratio_vs_rotorpy: float | None
@@ -208,6 +237,7 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
     first = time.perf_counter() - t0
     rt = realtime_factor("l1_velocity", reps)
     rt_base = realtime_factor("baseline", reps)
+    rt_wind, wind_slowdown = wind_realtime_factors(reps)
     rt_plugin = plugin_realtime_factor(max(3, reps // 3))
     try:
         rp = rotorpy_realtime_factor(duration=5.0 if quick else 20.0, repeats=1 if quick else 3)
@@ -221,6 +251,8 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
     return BenchReport(
         realtime_factor=rt,
         realtime_factor_baseline=rt_base,
+        realtime_factor_wind=rt_wind,
+        wind_slowdown=wind_slowdown,
         plugin_realtime_factor=rt_plugin,
         rotorpy_realtime_factor=rp,
         ratio_vs_rotorpy=None if rp is None else rt / rp,

@@ -236,6 +236,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     def fmt(v: float | None, unit: str) -> str:
         if v is None:
             return "n/a"
+        if not unit:
+            return f"{v:.3f}"
         return f"{v:,.0f}x" if unit == "x" else f"{v:.3g} {unit}"
 
     table = Table(title="l1lab bench" + (" (quick)" if rep.quick else ""))
@@ -254,6 +256,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             rep.realtime_factor_baseline,
             "x",
         ),
+        (
+            "realtime_factor_wind",
+            "the same flight in wind (1.5 m/s, light turbulence)",
+            rep.realtime_factor_wind,
+            "x",
+        ),
+        ("wind_slowdown", "wind / calm time, flown in pairs", rep.wind_slowdown, ""),
         (
             "plugin_realtime_factor",
             "one flight, a controller in plain Python",

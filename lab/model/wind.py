@@ -11,8 +11,8 @@ MIL-F-8785C / MIL-HDBK-1797 low-altitude Dryden model: three independent gust co
 along the mean wind (``u``), across it (``v``, to its left) and up (``w``), each white noise
 through a shaping filter ``H_u``, ``H_v``, ``H_w`` whose scale lengths and intensities follow
 from the height and from the wind speed at 20 ft (6.1 m), ``W20``, that names the level
-(docs/wind.md §2-§3). The filters are realised at the dynamics step in
-:mod:`lab.sim.wind` (seeded, deterministic, chunk by chunk).
+(docs/wind.md §2-§3). The filters are realised exactly at 200 Hz in :mod:`lab.sim.wind`
+(seeded, deterministic, chunk by chunk).
 
 Units: m, s, m/s; ``direction`` in degrees (docs/wind.md §1).
 """

@@ -1,15 +1,22 @@
-"""The wind of a flight, step by step: the Dryden filters discretised exactly at the
-dynamics step and driven by a seeded stream of their own (docs/wind.md §4).
+"""The wind of a flight, step by step: the Dryden filters discretised exactly at 200 Hz and
+driven by a seeded stream of their own, each sample held for the dynamics steps of its
+period (docs/wind.md §4).
 
 The three shaping filters of :meth:`lab.model.wind.Dryden.transfer_functions` are put in
 state space (scipy.signal) as one block-diagonal system ``x_dot = A x + B n``, ``y = C x``
 (5 states: one for u, two each for v and w) driven by unit-intensity white noise ``n``.
-Its exact discretisation at the step ``dt`` (Van Loan's matrix exponential) is
-``x_{k+1} = Phi x_k + G z_k`` with ``z_k`` standard normal and ``G G^T = Q_d = int_0^dt
-e^{A s} B B^T e^{A^T s} ds``: the sampled gusts have exactly the autocovariance of the
-continuous ones at the sample times, whatever ``dt``. The state starts in its stationary
+Its exact discretisation at the sample period ``h`` (Van Loan's matrix exponential) is
+``x_{k+1} = Phi x_k + G z_k`` with ``z_k`` standard normal and ``G G^T = Q_d = int_0^h
+e^{A s} B B^T e^{A^T s} ds``: the samples have exactly the autocovariance of the
+continuous gusts at the sample times, whatever ``h``. The state starts in its stationary
 distribution (``P`` from the Lyapunov equation ``A P + P A^T + B B^T = 0``), so the gusts
 have their full intensity from t = 0.
+
+The samples come at :data:`WIND_RATE` (a whole number of dynamics steps, 5 at 1 kHz), not
+at every step: the gusts' spectra fall off past V / L (under 10 rad/s for any wind the
+vehicle can fly in), and the drag smooths them over m / d (1.7 s), so a hold of 5 ms
+changes nothing the vehicle feels, while drawing a fifth of the random numbers keeps a
+turbulent flight nearly as fast as a calm one.
 
 :class:`WindStream` draws the wind of the next ``n`` dynamics steps at a time, like the
 sensor noise (:class:`lab.sim.sensors.NoiseStream`): drawing in one block or in several
@@ -18,13 +25,16 @@ gives the same numbers, so a flight is bit-identical however it is cut into chun
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from lab.model.wind import WindParams
+from lab.model.wind import Dryden, WindParams
 
+#: the rate of the gust samples [Hz] (rounded to a whole number of dynamics steps)
+WIND_RATE = 200.0
 #: the spawn key of the gusts' random stream: the same seed as the sensor's gives another
 #: stream (numpy SeedSequence), so gusts and sensor noise are independent
 WIND_STREAM = 0x77696E64
@@ -55,6 +65,13 @@ class DiscreteDryden:
         return self.A.shape[0]
 
 
+@functools.lru_cache(maxsize=64)
+def discrete_dryden(dryden: Dryden, h: float) -> DiscreteDryden:
+    """The exact discretisation of ``dryden``'s filters at the period ``h`` [s], computed
+    once per wind (a flight, a lesson's many flights and a browser's resets share it)."""
+    return discretise(dryden.transfer_functions(), h)
+
+
 def discretise(transfer_functions: tuple, dt: float) -> DiscreteDryden:
     """Exact discretisation at ``dt`` [s] of the shaping filters ``(num, den)`` in s (each
     strictly proper, driven by its own unit-intensity white noise)."""
@@ -81,9 +98,9 @@ def discretise(transfer_functions: tuple, dt: float) -> DiscreteDryden:
         dt=dt,
         A=A,
         B=B,
-        C=C,
-        Phi=Phi,
-        G=cholesky(0.5 * (Qd + Qd.T), lower=True),
+        C=np.ascontiguousarray(C),
+        Phi=np.ascontiguousarray(Phi),
+        G=np.ascontiguousarray(cholesky(0.5 * (Qd + Qd.T), lower=True)),
         P_factor=cholesky(0.5 * (P + P.T), lower=True),
     )
 
@@ -129,27 +146,36 @@ def dryden_run(
             x[r] = xn[r]
 
 
+def steps_per_sample(dt: float) -> int:
+    """Dynamics steps per gust sample: the whole number nearest to 1 / (WIND_RATE dt), at
+    least one."""
+    return max(1, round(1.0 / (WIND_RATE * dt)))
+
+
 class WindStream:
     """The wind at the vehicle, drawn step by step from the wind's own seeded stream.
 
     Args:
         params: the wind.
-        dt: the dynamics step [s] (the filters are discretised at it).
+        dt: the dynamics step [s]; the gusts are sampled every :func:`steps_per_sample`
+            steps and held in between.
     """
 
     def __init__(self, params: WindParams, dt: float) -> None:
         self.params = params
         self.dt = dt
+        self.every = steps_per_sample(dt)
         self._steady = params.steady_I()
         self._axes = params.axes_I()
         self._rng = np.random.default_rng(
             np.random.SeedSequence(params.seed, spawn_key=(WIND_STREAM,))
         )
         dryden = params.dryden()
-        self.filter = None if dryden is None else discretise(dryden.transfer_functions(), dt)
+        self.filter = None if dryden is None else discrete_dryden(dryden, self.every * dt)
         self._x = np.zeros(0)
         if self.filter is not None:
             self._x = self.filter.P_factor @ self._rng.standard_normal(self.filter.n_states)
+        self._k = 0  # dynamics steps drawn so far
         #: the wind at the last step drawn, F_I [m/s] (the steady wind before any draw)
         self.last = self._steady.copy()
 
@@ -161,10 +187,17 @@ class WindStream:
         out = np.empty((n_steps, 3))
         if self.filter is None:
             out[:] = self._steady
-        else:
-            z = self._rng.standard_normal((n_steps, self.filter.n_states))
+        elif n_steps:
+            every = self.every
+            # the first steps may belong to the sample drawn last (held since then)
+            held = min((-self._k) % every, n_steps)
+            out[:held] = self.last
+            samples = np.empty((-(-(n_steps - held) // every), 3))
+            z = self._rng.standard_normal((len(samples), self.filter.n_states))
             f = self.filter
-            dryden_run(f.Phi, f.G, f.C, self._x, z, self._axes, self._steady, out)
+            dryden_run(f.Phi, f.G, f.C, self._x, z, self._axes, self._steady, samples)
+            out[held:] = np.repeat(samples, every, axis=0)[: n_steps - held]
+        self._k += n_steps
         if n_steps:
             self.last = out[-1].copy()
         return out

@@ -47,8 +47,26 @@ def test_the_attitude_l1_does_not_see_the_wind(wind):
     m = wind.metrics
     sigma = m["sigma_hat_mean"]["none"]["l1_attitude"]
     assert abs(sigma["phi"]) < 1e-3 and abs(sigma["theta"]) < 1e-3  # rad
-    for level in ("none", "light"):
-        assert abs(m["ratio_to_baseline"][level]["l1_attitude"] - 1.0) < 0.15
+    assert abs(m["ratio_to_baseline"]["none"]["l1_attitude"] - 1.0) < 0.1
+
+
+def test_at_the_tilt_limit_every_l1_estimate_winds_up(wind):
+    """The notes' explanation of what the tilt limit costs the L1 variants."""
+    m = wind.metrics
+    for k in ("l1_position", "l1_velocity", "l1_attitude"):
+        assert m["sigma_hat_at_limit"]["light"][k] > 5 * m["sigma_hat_free"]["light"][k]
+        assert m["tilt_saturated"]["light"][k] > m["tilt_saturated"]["light"]["baseline"]
+    assert m["difference_to_baseline_m"]["light"]["l1_attitude"] > 0.0
+
+
+def test_on_the_path_the_wind_costs_the_baseline_more(wind):
+    """The sheet: the L1 variants track the path worse in calm air, the wind adds more to
+    the baseline's error."""
+    m = wind.metrics
+    calm, light = m["calm_error_m_by_path"]["path"], m["mean_error_m_by_path"]["path"]["light"]
+    for k in ("l1_position", "l1_velocity"):
+        assert calm[k] > calm["baseline"]
+    assert light["baseline"] - calm["baseline"] > 2 * (light["l1_velocity"] - calm["l1_velocity"])
 
 
 def test_light_turbulence_the_position_and_velocity_l1_beat_the_baseline(wind):
@@ -59,19 +77,21 @@ def test_light_turbulence_the_position_and_velocity_l1_beat_the_baseline(wind):
         assert m["difference_to_baseline_m"]["light"][k] < -2 * m["difference_se_m"]["light"][k]
 
 
-def test_moderate_turbulence_exceeds_the_vehicle_and_ranks_nothing(wind):
+def test_moderate_turbulence_exceeds_the_vehicle(wind):
     """The notes' claims: the wind is often above the hold limit, every controller is at
-    its tilt limit much of the time, and the differences lie within two standard errors."""
+    its tilt limit much of the time, the errors are metres and vary with the seed by about
+    their mean."""
     m = wind.metrics
     assert m["wind"]["over_limit"]["moderate"] > 0.2 > m["wind"]["over_limit"]["light"]
     assert min(m["tilt_saturated"]["moderate"].values()) > 0.3
-    for k in ("l1_position", "l1_velocity", "l1_attitude"):
-        assert m["tilt_saturated"]["moderate"][k] > m["tilt_saturated"]["moderate"]["baseline"]
-        assert abs(m["difference_to_baseline_m"]["moderate"][k]) < (
-            2 * m["difference_se_m"]["moderate"][k]
-        )
-    assert not m["expectation_holds"]["moderate"]
+    assert min(m["mean_error_m"]["moderate"].values()) > 1.0
+    for k, err in m["mean_error_m"]["moderate"].items():
+        assert 0.5 * err < m["seed_spread_m"]["moderate"][k] < 2.0 * err
+    assert not all(m["expectation_holds"].values())
     assert any("Where the lab disagrees" in n for n in wind.notes)
+    # every level's verdict is in the notes, with standard errors where there are seeds
+    assert sum("8.2 expect" in n for n in wind.notes) == 3
+    assert any(n.startswith("light") and "standard errors" in n for n in wind.notes)
 
 
 def test_the_table_stands_beside_the_expectation(wind):

@@ -20,25 +20,30 @@ from lab.sim.flight import Flight, simulate
 from lab.sim.reference import Hold, Steps
 from lab.sim.scenario import FlightVolume, InitialState, Scenario
 from lab.sim.scenario_file import scenario_from_text
-from lab.sim.wind import WindStream
+from lab.sim.wind import WindStream, steps_per_sample
 from tests.tolerance import rk4_error, roundoff
 
 DT = 1e-3  # the dynamics step the lab flies at
-#: a fast wind makes the gusts' correlation times short (T_u = L_u / V = 0.46 s), so that a
-#: 2000 s realisation holds thousands of them; the forms scale with V alone
-FAST = WindParams(speed=50.0, direction=40.0, turbulence="moderate", altitude=1.0, seed=3)
-DURATION = 2000.0
-SEGMENT = 2**17  # samples per periodogram (131 s: 280 T_u)
+EVERY = steps_per_sample(DT)  # steps per gust sample (5: 200 Hz)
+H = EVERY * DT  # the gusts' sample period [s]
+#: a fast wind makes the gusts' correlation times short (T_u = L_u / V = 1.15 s, T_w =
+#: 0.15 s), so that a 6000 s realisation holds thousands of them; the forms scale with V
+#: alone. At 200 Hz the sampled spectrum's aliases add under 0.5 % up to 10 break
+#: frequencies of w, well inside the estimators' errors
+FAST = WindParams(speed=20.0, direction=40.0, turbulence="moderate", altitude=1.0, seed=3)
+DURATION = 6000.0
+SEGMENT = 2**15  # samples per periodogram (164 s: 140 T_u)
 #: how many standard errors an estimate may lie from the truth: for a normal estimator,
 #: a chance of 6e-5 per comparison
 K_SIGMA = 4.0
 
 
-def gusts(params: WindParams, seconds: float, chunk: int = 100_000) -> np.ndarray:
-    """u, v, w gusts [m/s] at every step (n, 3), drawn in chunks as a flight draws them."""
+def gusts(params: WindParams, seconds: float, chunk: int = 100 * EVERY) -> np.ndarray:
+    """u, v, w gust samples [m/s] (n, 3), one per sample period, from the wind a flight
+    draws step by step in chunks (each sample is held for EVERY steps)."""
     stream = WindStream(params, DT)
     n = round(seconds / DT)
-    parts = [stream.draw(min(chunk, n - k)) for k in range(0, n, chunk)]
+    parts = [stream.draw(min(chunk, n - k))[::EVERY] for k in range(0, n, chunk)]
     return (np.concatenate(parts) - params.steady_I()) @ params.axes_I().T
 
 
@@ -80,7 +85,7 @@ def test_the_gusts_have_the_break_frequency_they_claim(fast_gusts, axis):
     d = FAST.dryden()
     T = d.lengths[axis] / d.V
     f, P = signal.welch(
-        fast_gusts[:, axis], fs=1 / DT, window="boxcar", nperseg=SEGMENT, noverlap=0,
+        fast_gusts[:, axis], fs=1 / H, window="boxcar", nperseg=SEGMENT, noverlap=0,
         detrend=False,
     )  # fmt: skip
     K = len(fast_gusts) // SEGMENT
@@ -111,19 +116,25 @@ def test_the_same_seed_gives_the_same_gusts_and_another_seed_others():
     # the wind's stream is not the sensor's: same seed number, independent numbers
     sensor = np.random.default_rng(5).standard_normal(5)
     assert not np.any(np.isin(WindStream(p, DT)._x, sensor))
+    assert len(np.unique(a[::EVERY, 0])) == 3000 // EVERY
 
 
 def test_drawing_in_chunks_gives_the_same_wind():
     p = WindParams(speed=2.0, turbulence="moderate", seed=1)
     whole = WindStream(p, DT).draw(5000)
     s = WindStream(p, DT)
-    parts = np.concatenate([s.draw(n) for n in (1, 17, 982, 0, 4000)])
+    parts = np.concatenate([s.draw(n) for n in (1, 17, 982, 0, 2, 1, 3997)])
     assert np.array_equal(whole, parts)
+    # each 200 Hz sample is held for its steps, and the samples change
+    blocks = whole.reshape(-1, EVERY, 3)
+    assert np.array_equal(blocks, np.broadcast_to(blocks[:, :1], blocks.shape))
+    assert EVERY == 5 and np.all(np.any(np.diff(blocks[:, 0], axis=0) != 0.0, axis=1))
 
 
 def test_the_discrete_filter_keeps_the_stationary_covariance():
     """Exact discretisation: P = Phi P Phi^T + Q_d for the continuous stationary P."""
     f = WindStream(WindParams(speed=2.0, turbulence="light"), DT).filter
+    assert f.dt == H
     P = f.P_factor @ f.P_factor.T
     Q = f.G @ f.G.T
     np.testing.assert_allclose(

@@ -33,6 +33,9 @@ variant, over the paths' windows, every logged sample of every flight counted on
 - ``tilt_saturated``: fraction of the time the commanded roll or pitch is at the onboard
   tilt limit; ``sigma_at_bound`` (L1 only): fraction of the time some sigma_hat is at its
   projection bound sigma_max; ``sigma_hat_mean`` (L1 only, per axis);
+  ``sigma_hat_at_limit``, ``sigma_hat_free`` (L1 only): the mean size of the first two
+  axes' estimates (x-y, or roll-pitch) while the tilt is at its limit, and while it is not
+  (None if never);
   ``sigma_hat_direction_deg`` (position and velocity L1: the mean x-y estimate's direction);
 - ``flights``, ``left_volume`` (flights that did not complete);
 
@@ -251,6 +254,8 @@ def metrics(
         "sigma_at_bound",
         "sigma_hat_mean",
         "sigma_hat_direction_deg",
+        "sigma_hat_at_limit",
+        "sigma_hat_free",
         "flights",
         "left_volume",
         "below_baseline",
@@ -291,6 +296,14 @@ def metrics(
             if v.startswith("l1_"):
                 at_bound = [{"b": d["sigma_ratio"] >= 1.0 - 1e-6} for d in cells.values()]
                 m["sigma_at_bound"][level][v] = pooled(at_bound, "b")
+                at, free = [], []
+                for d in cells.values():
+                    size = np.hypot(d["sigma_hat"][:, 0], d["sigma_hat"][:, 1])
+                    at.append(size[d["at_tilt_limit"]])
+                    free.append(size[~d["at_tilt_limit"]])
+                for key, parts in (("sigma_hat_at_limit", at), ("sigma_hat_free", free)):
+                    both = np.concatenate(parts)
+                    m[key][level][v] = float(np.mean(both)) if len(both) else None
                 axes = next(iter(cells.values()))["sigma_axes"]
                 mean = np.mean(np.concatenate([d["sigma_hat"] for d in cells.values()]), axis=0)
                 m["sigma_hat_mean"][level][v] = dict(zip(axes, mean.tolist(), strict=True))
@@ -323,24 +336,35 @@ def _std(x: np.ndarray) -> float:
     return float(np.std(x, ddof=1)) if len(x) > 1 else 0.0
 
 
+#: a paired difference this many standard errors from zero counts as told apart
+TOLD_APART = 2.0
+
+
+def verdict(m: dict[str, Any], level: str, variant: str) -> str:
+    """How an L1 variant's error compares with the baseline's at ``level``, as measured."""
+    diff = m["difference_to_baseline_m"][level][variant]
+    se = m["difference_se_m"][level][variant]
+    side = "below" if diff < 0 else "above"
+    if se is None:
+        return f"{side} the baseline by {abs(diff):.2f} m (one flight per path)"
+    if abs(diff) <= TOLD_APART * se:
+        return (
+            f"{side} the baseline by {abs(diff):.2f} m, within {TOLD_APART:g} standard errors "
+            f"({se:.2f} m): not told apart by these seeds"
+        )
+    return f"{side} the baseline by {abs(diff):.2f} m ({abs(diff) / se:.1f} standard errors)"
+
+
 def expectation_notes(lesson: Lesson, m: dict[str, Any]) -> list[str]:
-    """Per level, whether each L1 variant is below the baseline (8.2's expectation), and the
-    lesson's ``expectation_fails`` note when one is not."""
+    """Per level, how each L1 variant compares with the baseline (8.2's expectation: below
+    it), and the lesson's ``expectation_fails`` note when one is not below it."""
     notes = []
     for level in levels(lesson):
-        below = m["below_baseline"][level]
         l1 = [v for v in m["mean_error_m"][level] if v.startswith("l1_")]
-        above = [v for v in l1 if v not in below]
         what = "steady wind alone" if level == "none" else f"{level} turbulence"
-        if not above:
-            notes.append(f"{what}: every L1 variant is below the baseline, as 8.2 expects.")
-        else:
-            names = ", ".join(label(v) for v in above)
-            good = ", ".join(label(v) for v in below) or "none"
-            notes.append(
-                f"{what}: not below the baseline, against 8.2's expectation: {names} "
-                f"(below it: {good})."
-            )
+        agree = "as 8.2 expects" if m["expectation_holds"][level] else "8.2 expects all below"
+        parts = "; ".join(f"{label(v)} {verdict(m, level, v)}" for v in l1)
+        notes.append(f"{what} ({agree}): {parts}.")
     if not all(m["expectation_holds"].values()):
         text = lesson.settings.get("notes", {}).get("expectation_fails")
         if text:
