@@ -41,6 +41,7 @@ from lab.control.plugins import absolute_spec, check_class, is_spec
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
+from lab.model.wind import WindParams
 from lab.sim.events import Attach, Detach, Hang, Push
 from lab.sim.flight import Flight, simulate
 from lab.sim.plots import plot_results
@@ -78,6 +79,7 @@ __all__ = [
     "SuspendedPayload",
     "VehicleModel",
     "Waypoints",
+    "WindParams",
     "compare",
     "fly",
     "load_scenario",

@@ -224,3 +224,11 @@ def test_the_readme_scenario_example_reads_with_its_wind():
     block = text.split("## Writing a scenario")[1].split("```toml")[1].split("```")[0]
     sc = scenario_from_text(block, "README.md")
     assert sc.wind.turbulent and sc.wind.speed > 0
+
+
+def test_the_python_api_flies_a_wind():
+    from lab.api import WindParams as ApiWind
+    from lab.api import fly
+
+    res = fly(Scenario(duration=1.0), wind=ApiWind(speed=1.0, direction=180.0))
+    assert res.scenario.wind.speed == 1.0 and res.completed
