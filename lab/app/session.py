@@ -37,6 +37,7 @@ from lab.lessons.style import label
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
+from lab.model.wind import WindParams
 from lab.sim.events import Attach
 from lab.sim.flight import Flight
 from lab.sim.reference import Hold
@@ -64,6 +65,8 @@ def add_controllers(specs: Sequence[str]) -> list[str]:
     return names
 
 
+#: the fields of the wind a browser may change (:meth:`FlightSession.set_wind`)
+WIND_FIELDS = tuple(f.name for f in dataclasses.fields(WindParams))
 #: simulation speeds offered (simulated seconds per wall-clock second)
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: length of a live flight before it restarts [s]
@@ -166,6 +169,7 @@ class Snapshot:
         truth: true mass properties now (payloads included).
         payloads: rigid payloads attached now.
         pendulum: the hanging payload now, if any.
+        wind: the air's velocity at the vehicle now (steady wind plus gusts), F_I [m/s].
         ghosts: the compared controllers' vehicles.
         version: changes when the truth, payloads, controller or ghosts change.
         status: the status line (Markdown).
@@ -181,6 +185,7 @@ class Snapshot:
     truth: MassProperties
     payloads: tuple[DrawnPayload, ...]
     pendulum: SuspendedPayload | None
+    wind: np.ndarray
     ghosts: tuple[GhostState, ...]
     version: int
     status: str
@@ -205,6 +210,8 @@ class FlightSession:
         self.base: MassProperties = self.free_scenario.truth
         #: how the vehicle answers its commands (delay, lags): the Vehicle tab's response
         self.onboard: OnboardParams = self.free_scenario.onboard
+        #: the air the free flight flies in (the Fly tab's wind; lab.app.wind)
+        self.wind: WindParams = self.free_scenario.wind
         #: rigid payloads attached from the GUI, by name
         self.rigid: dict[str, RigidPayload] = {}
         self.pendulum: SuspendedPayload | None = None
@@ -245,6 +252,7 @@ class FlightSession:
             sc,
             truth_mass=self.base,
             onboard=self.onboard,
+            wind=self.wind,
             controller=self.controller,
             l1=self.l1_configs[arch] if arch else None,
             reference=make_reference(self.reference_kind, self.hover, self.step, 0.0),
@@ -397,19 +405,36 @@ class FlightSession:
         Raises:
             ParameterError: an unknown field or an impossible value (nothing changes).
         """
-        for key in changes:
-            if key not in RESPONSE_FIELDS:
-                raise ParameterError("onboard", key, f"choose one of {list(RESPONSE_FIELDS)}")
         values = {k: float(v) for k, v in changes.items()}
+        self._replace_everywhere("onboard", RESPONSE_FIELDS, values, source)
+
+    def set_wind(self, source: object = None, **changes: object) -> None:
+        """Fly in another wind from now on: the fields ``changes`` of
+        :class:`~lab.model.wind.WindParams` (``speed``, ``direction``, ``turbulence``, ...)
+        in every flight of the session. The gusts start again from their stationary state.
+
+        Raises:
+            ParameterError: an unknown field or an impossible wind (nothing changes).
+        """
+        self._replace_everywhere("wind", WIND_FIELDS, changes, source)
+
+    def _replace_everywhere(
+        self, name: str, allowed: Sequence[str], changes: dict[str, object], source: object
+    ) -> None:
+        """Replace ``changes`` in the frozen parameters ``name`` ("onboard", "wind") of every
+        flight (``Flight.set_<name>``) and of the session's own copy."""
+        for key in changes:
+            if key not in allowed:
+                raise ParameterError(name, key, f"choose one of {list(allowed)}")
         with self.lock:
             flights = self._flights()
-            # each flight keeps its own gains and limits (a lesson's may differ); all are
-            # validated before any changes
-            news = [dataclasses.replace(g.scenario.onboard, **values) for g in flights]
-            mine = dataclasses.replace(self.onboard, **values)
+            # each flight keeps the rest of its own parameters (a lesson's may differ); all
+            # are validated before any changes
+            news = [dataclasses.replace(getattr(g.scenario, name), **changes) for g in flights]
+            mine = dataclasses.replace(getattr(self, name), **changes)
             for g, new in zip(flights, news, strict=True):
-                g.set_onboard(new)
-            self.onboard = mine
+                getattr(g, f"set_{name}")(new)
+            setattr(self, name, mine)
             self._changed(source)
 
     def attach(
@@ -578,6 +603,7 @@ class FlightSession:
             self.ghosts = {v: f for v, f in flights.items() if v != main}
             self.base = flights[main].scenario.truth
             self.onboard = flights[main].scenario.onboard
+            self.wind = flights[main].scenario.wind
             self.rigid = {}
             self.pendulum = None
             self.controller = main
@@ -694,6 +720,7 @@ class FlightSession:
                 truth=f.truth_now(),
                 payloads=self.payload_list(),
                 pendulum=f.pendulum_now(),
+                wind=f.wind_I,
                 ghosts=ghosts,
                 version=self.version,
                 status=self.status_text(),

@@ -36,6 +36,7 @@ from lab.app.panels import PLOT_POINTS, LivePlots
 from lab.app.scene import QuadGeometry, QuadScene
 from lab.app.session import FlightSession, Snapshot
 from lab.app.tuning import L1Tab
+from lab.app.wind import WindArrow, WindControls
 from lab.control.architectures import L1Config
 from lab.model.errors import ParameterError
 from lab.model.rotation import euler_to_quaternion_wxyz
@@ -111,11 +112,13 @@ class ClientView:
         self.overlays = VehicleOverlays(
             client.scene, geometry, rot.F_min, rot.F_max, trail_points=TRAIL_POINTS
         )
+        self.wind_arrow = WindArrow(client.scene)
         gui = client.gui
         with client.atomic():
             main = gui.add_tab_group()
             with main.add_tab("Fly", viser.Icon.DRONE):
                 self.fly = FlyTab(gui, self, lambda on: app.present(self, on))
+                self.wind = WindControls(gui, self)
             with main.add_tab("Vehicle", viser.Icon.BOX):
                 self.vehicle = VehicleTab(gui, self, airframe)
             with main.add_tab("L1", viser.Icon.ADJUSTMENTS):
@@ -214,6 +217,7 @@ class ClientView:
         with s.lock:
             self._epoch = s.settings_epoch
             self.fly.sync(s)
+            self.wind.sync(s)
             self.vehicle.sync(s)
             self.tuning.follow_controller(s.controller)
             self.tuning.populate(s)
@@ -272,6 +276,7 @@ class ClientView:
                 self.overlays.set_thrust(snap.forces)
                 self.overlays.set_pendulum(snap.pendulum, x)
                 self.overlays.set_ghosts(snap.ghosts, snap.reference)
+                self.wind_arrow.show(x[:3], snap.wind)
             self.frames += 1
             if not plot:
                 return
@@ -279,6 +284,7 @@ class ClientView:
             self.plots.update(grid, values, snap.controller)
             self.overlays.set_trails(s.trails(TRAIL_POINTS))
             self.fly.show(snap)
+            self.wind.show(snap)
             self.lessons.show(snap, s)
             self._follow(np.asarray(x[:3], dtype=float))
             if s.settings_epoch != self._epoch and s.settings_source is not self:
