@@ -31,7 +31,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from lab.control.onboard import OnboardParams
-from lab.model.airframe import Airframe, load_airframe
+from lab.model.airframe import Airframe
+from lab.schema.airframe import load_airframe
 from lab.sim.flight import simulate
 from lab.sim.reference import Reference
 from lab.sim.scenario import Scenario

@@ -63,6 +63,8 @@ def split_spec(spec: str, base_dir: str | Path | None = None) -> tuple[Path, str
             "controller", spec, "a controller file is named FILE.py:ClassName (e.g. my_pd.py:PD)"
         )
     file, _, cls = spec.rpartition(":")
+    if "\x00" in file:
+        raise ParameterError("controller", spec, "a file name cannot contain a NUL character")
     path = Path(file).expanduser()
     if not path.is_absolute():
         path = Path(base_dir or Path.cwd()) / path

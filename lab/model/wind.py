@@ -44,10 +44,10 @@ class WindParams:
         speed: steady wind at the flight height [m/s], horizontal, >= 0.
         direction: where the steady wind blows **towards** [deg], measured from +x_I
             towards +y_I (0: along +x, 90: along +y).
-        turbulence: the Dryden level, one of :data:`LEVELS` ("none", "light", "moderate",
-            "severe"): it names the W20 that sets the intensities.
+        turbulence: the Dryden level, "none", "light", "moderate" or "severe": it names
+            the W20 that sets the intensities.
         w20: instead of a level, the wind speed at 20 ft [m/s] that sets the intensities
-            (sigma_w = 0.1 W20); None: the level's.
+            (sigma_w = 0.1 W20; default: the level's).
         altitude: the height [m] the scale lengths and intensities are taken at (the
             flight's height; below 10 ft = 3.05 m the forms are not defined and 10 ft is
             used); at most 1000 ft = 304.8 m (above it the forms are others).

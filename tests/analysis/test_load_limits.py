@@ -9,9 +9,10 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 from lab.analysis import load_limits as ll
-from lab.model.airframe import Rotor, load_airframe
+from lab.model.airframe import Rotor
 from lab.model.equilibrium import hover_trim
 from lab.model.mass_properties import MassProperties
+from lab.schema.airframe import load_airframe
 from tests.tolerance import roundoff
 
 G = 9.81

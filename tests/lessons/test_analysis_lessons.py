@@ -15,7 +15,7 @@ import pytest
 from lab.lessons.lesson_file import load_lesson_by_name
 from lab.lessons.result import LessonResult
 from lab.lessons.runner import run_lesson
-from lab.model.airframe import load_airframe
+from lab.schema.airframe import load_airframe
 from tests.tolerance import rk4_energy_error, rk4_error, roundoff
 
 EXACT = roundoff(1.0, 16)  # relative: a closed form of a few operations

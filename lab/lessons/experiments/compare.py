@@ -73,8 +73,11 @@ STEADY_FRACTION = 0.25
 def scenarios(lesson: Lesson, quick: bool = False) -> dict[str, object]:
     """The flights of the lesson, by controller (the browser flies these side by side)."""
     base = lesson_scenario(lesson, quick)
-    variants = lesson.settings.get("variants", ["baseline"])
-    return {v: with_controller(base, v, lesson) for v in variants}
+    # by the controller as the lesson names it (a file's: relative to the lesson file)
+    written = lesson.settings.get("variants", lesson.config.variants)
+    return {
+        v: with_controller(base, c) for v, c in zip(written, lesson.config.variants, strict=True)
+    }
 
 
 def sensitivity_scenarios(lesson: Lesson, quick: bool = False) -> dict[str, dict[str, object]]:

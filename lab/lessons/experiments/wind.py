@@ -52,7 +52,6 @@ w), ``over_limit`` (fraction of the time the horizontal wind exceeds the hold li
 
 from __future__ import annotations
 
-import copy
 import math
 from typing import Any
 
@@ -60,10 +59,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from lab.lessons.experiments.common import plot_positions, with_controller
-from lab.lessons.lesson_file import Lesson, LessonFileError
+from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import color, label, subplots
 from lab.model.wind import LEVELS, WindParams
+from lab.schema.lesson import wind_flight, wind_window
 from lab.sim.batch import run_many
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -74,64 +74,31 @@ from lab.sim.wind import WindStream
 EXPECTATION = "below the baseline"
 
 
-def _setting(lesson: Lesson, key: str, default: Any = None) -> Any:
-    value = lesson.settings.get(key, default)
-    if value is None:
-        raise LessonFileError(str(lesson.path), key, "missing in a wind lesson")
-    return value
-
-
 def levels(lesson: Lesson) -> list[str]:
-    out = _setting(lesson, "levels", ["light", "moderate"])
-    if not isinstance(out, list) or not out or any(v not in LEVELS for v in out):
-        raise LessonFileError(
-            str(lesson.path), f"levels = {out!r}", f"a list of levels out of {list(LEVELS)}"
-        )
-    return out
+    """The turbulence levels flown (the lesson's checked ``levels``)."""
+    return list(lesson.config.levels)
+
+
+def controllers(lesson: Lesson) -> list[str]:
+    """The controllers flown."""
+    return list(lesson.config.variants)
 
 
 def seeds(lesson: Lesson, quick: bool) -> list[int]:
-    key = "quick_seeds" if quick and "quick_seeds" in lesson.settings else "seeds"
-    out = _setting(lesson, key, [0])
-    if (
-        not isinstance(out, list)
-        or not out
-        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in out)
-    ):
-        raise LessonFileError(str(lesson.path), f"{key} = {out!r}", "a list of whole numbers >= 0")
-    return out
+    """The gust seeds (``quick_seeds`` under --quick, if given)."""
+    c = lesson.config
+    return list(c.quick_seeds if quick and c.quick_seeds is not None else c.seeds)
 
 
 def paths(lesson: Lesson, quick: bool) -> list[dict[str, Any]]:
-    """The ``[[paths]]`` with duration (``quick_duration`` under --quick) and window."""
-    raw = _setting(lesson, "paths")
-    if not isinstance(raw, list) or not raw:
-        raise LessonFileError(str(lesson.path), "paths", "a list of [[paths]] tables")
+    """The ``[[paths]]``: name, duration (``quick_duration`` at most under --quick) and
+    metric window [s]."""
+    c = lesson.config
     out = []
-    for i, p in enumerate(raw):
-        extra = (
-            set(p) - {"name", "duration", "window", "reference"} if isinstance(p, dict) else {""}
-        )
-        if extra or not isinstance(p.get("name"), str) or "reference" not in p:
-            raise LessonFileError(
-                str(lesson.path),
-                f"paths[{i}]",
-                "needs name, duration and a [paths.reference] table (window optional)"
-                + (f"; unknown key(s) {sorted(extra)}" if extra else ""),
-            )
-        duration = p.get("duration")
-        if isinstance(duration, bool) or not isinstance(duration, int | float) or duration <= 0:
-            raise LessonFileError(str(lesson.path), f"paths[{i}].duration", "a number > 0 [s]")
-        if quick and "quick_duration" in lesson.settings:
-            duration = min(duration, float(lesson.settings["quick_duration"]))
-        window = p.get("window", [0.0, duration])
-        numbers = all(isinstance(t, int | float) and not isinstance(t, bool) for t in window)
-        if not (isinstance(window, list) and len(window) == 2 and numbers):
-            raise LessonFileError(str(lesson.path), f"paths[{i}].window", "[t0, t1] in seconds")
-        t0, t1 = window
-        if not 0.0 <= t0 < t1:
-            raise LessonFileError(str(lesson.path), f"paths[{i}].window", "must have 0 <= t0 < t1")
-        out.append({**p, "duration": float(duration), "window": (float(t0), min(t1, duration))})
+    for i, p in enumerate(c.paths):
+        window = wind_window(c, i, quick)
+        duration = min(p.duration, c.quick_duration) if quick and c.quick_duration else p.duration
+        out.append({"name": p.name, "duration": duration, "window": window})
     return out
 
 
@@ -143,22 +110,23 @@ def scenarios(lesson: Lesson, quick: bool = False) -> dict[tuple[str, str, int, 
     """Every flight, by (level, path, seed, variant): the levels' and, as level
     :data:`CALM`, the same paths without any wind. A level "none" (the steady wind alone)
     and the calm flights fly the first seed only (they have no gusts)."""
-    variants = _setting(lesson, "variants")
     seed_list = seeds(lesson, quick)
+    folder = lesson.path.parent if lesson.path is not None else None
     out = {}
     for level in [CALM, *levels(lesson)]:
-        for path in paths(lesson, quick):
+        for i, path in enumerate(paths(lesson, quick)):
             for seed in seed_list if LEVELS.get(level, 0.0) > 0 else seed_list[:1]:
-                data = copy.deepcopy(lesson.settings.get("scenario", {}))
-                data["duration"] = path["duration"]
-                data["reference"] = copy.deepcopy(path["reference"])
-                wind = {**data.get("wind", {}), "turbulence": level, "seed": seed}
-                data["wind"] = {} if level == CALM else wind
-                data["name"] = f"wind-{path['name']}-{level}-s{seed}"
-                where = f"{lesson.path} [scenario], path {path['name']}, level {level}"
-                base = scenario_from_data(data, where, lesson.front_matter, "scenario", 1)
-                for v in variants:
-                    out[(level, path["name"], seed, v)] = with_controller(base, v, lesson)
+                data = wind_flight(
+                    lesson.config, lesson.settings, i, None if level == CALM else level, seed, quick
+                )
+                where = (
+                    f"{lesson.path or lesson.name} [scenario], path {path['name']}, level {level}"
+                )
+                base = scenario_from_data(
+                    data, where, lesson.front_matter, "scenario", 1, base=folder
+                )
+                for v in controllers(lesson):
+                    out[(level, path["name"], seed, v)] = with_controller(base, v)
     return out
 
 
@@ -211,7 +179,7 @@ def wind_metrics(lesson: Lesson, flights: dict, quick: bool) -> dict[str, Any]:
             out["time_constant_s"][level] = {"u": float(T[0]), "w": float(T[2])}
         over, total = 0, 0
         for (lv, _, _, v), sc in flights.items():
-            if lv != level or v != _setting(lesson, "variants")[0]:
+            if lv != level or v != controllers(lesson)[0]:
                 continue
             wind = WindStream(sc.wind, sc.rates.dt).draw(round(sc.duration / sc.rates.dt))
             speed = np.hypot(wind[:, 0], wind[:, 1]) if len(wind) else np.zeros(1)
@@ -241,7 +209,7 @@ def metrics(
     lesson: Lesson, flights: dict, data: dict[tuple[str, str, int, str], dict], quick: bool
 ) -> dict[str, Any]:
     """The metrics of the module docstring from the flights' series (:func:`series`)."""
-    variants = _setting(lesson, "variants")
+    variants = controllers(lesson)
     w = windowed(lesson, data, quick)
     path_names = [p["name"] for p in paths(lesson, quick)]
     names = (
@@ -380,7 +348,7 @@ def tables(lesson: Lesson, m: dict[str, Any]) -> list[Table]:
     """The lab's errors beside 8.2's expectation; the same by flight; the vehicle's authority."""
     lv = levels(lesson)
     turbulent = [x for x in lv if LEVELS[x] > 0]
-    variants = _setting(lesson, "variants")
+    variants = controllers(lesson)
     n = len(m["seeds"])
 
     def measured(v: str) -> str:
@@ -436,7 +404,7 @@ def tables(lesson: Lesson, m: dict[str, Any]) -> list[Table]:
 def plot_errors(lesson: Lesson, m: dict[str, Any]) -> Figure:
     """Bars: the mean error per level and controller, with the spread over the seeds."""
     lv = levels(lesson)
-    variants = _setting(lesson, "variants")
+    variants = controllers(lesson)
     fig, ax = subplots(figsize=(8, 4.5))
     width = 0.8 / len(variants)
     for i, v in enumerate(variants):
