@@ -19,8 +19,17 @@ from lab.model.errors import ParameterError
 from lab.model.wind import WindParams
 from lab.sim.flight import Flight
 from tests.app.conftest import Browser, wait_until
-from tests.app.test_browser import choose, ensure_playing, scene_nodes, slider_input, tab
+from tests.app.test_browser import (
+    browser_pose,
+    choose,
+    ensure_playing,
+    scene_nodes,
+    slider_input,
+    tab,
+)
 
+RENDERED_JS = """() => { const r = window.__viserTestpoints?.rendererInfo?.render;
+  return r && r.calls > 0 && r.triangles > 0; }"""
 _ARROW_JS = """() => { const n = window.__viserSceneTree.getState()['/wind/arrow'];
   return n ? {shown: n.effectiveVisibility, points: Array.from(n.message.props.points)} : null; }"""
 
@@ -132,6 +141,11 @@ def test_the_wind_controls_fly_the_flight_and_draw_the_arrow(browser: Browser) -
     page, s = browser.page, browser.session
     ensure_playing(browser)
     wait_until(lambda: "/wind/arrow" in scene_nodes(page), 60, "the wind arrow in the scene")
+    # a fresh page takes clicks once its render loop runs (docs/viser-notes.md §11): it has
+    # drawn, and it applies the streaming pose
+    page.wait_for_function(RENDERED_JS, timeout=90_000)
+    first = browser_pose(page, "/quad")
+    wait_until(lambda: browser_pose(page, "/quad") != first, 90, "the /quad pose to change")
     arrow = browser.view.wind_arrow.arrow
     assert not arrow.visible  # calm air at first
     tab(page, "Fly")
