@@ -119,6 +119,13 @@ def broken_lesson(old: str, new: str):
     return lambda: parse_lesson(LESSON.replace(old, new), "l.md")
 
 
+def broken_wind_lesson(old: str, new: str):
+    """Parse the wind lesson with ``old`` replaced by ``new``."""
+    text = LESSON_DIR_FILES["15"].read_text()
+    assert old in text, old
+    return lambda: parse_lesson(text.replace(old, new, 1), "w.md")
+
+
 def sc(text: str):
     """Read the scenario file ``text`` (as ``f.toml``)."""
     return lambda: scenario_from_text(text, "f.toml")
@@ -464,6 +471,99 @@ CASES = {
         lambda: scenario_from_text('duration = 5\ncontroller = "gone.py:PD"\n', "f.toml"),
         "f.toml, line 2",
         "gone.py: file: no such file",
+    ),
+    "wind-speed-negative": (
+        sc("duration = 5\n[wind]\nspeed = -2.0\n"),
+        "f.toml, line 3",
+        "wind.speed = -2.0: must be >= 0 m/s (a speed: turn the direction for the other way",
+    ),
+    "wind-speed-too-strong": (
+        sc("duration = 5\n[wind]\nspeed = 1e9\n"),
+        "f.toml, line 3",
+        "wind.speed = 1000000000.0: must be <= 50 m/s",
+    ),
+    "wind-direction-a-text": (
+        sc('duration = 5\n[wind]\ndirection = "north"\n'),
+        "f.toml, line 3",
+        "wind.direction = 'north': must be a number in deg",
+    ),
+    "wind-turbulence-unknown": (
+        sc('duration = 5\n[wind]\nspeed = 2.0\nturbulence = "gale"\n'),
+        "f.toml, line 4",
+        "wind.turbulence = 'gale': must be one of 'none', 'light', 'moderate', 'severe'",
+    ),
+    "wind-turbulence-without-wind": (
+        sc('duration = 5\n[wind]\nturbulence = "light"\n'),
+        "wind.speed",
+        "turbulence needs a steady wind > 0 m/s to carry the gusts past the vehicle",
+    ),
+    "wind-level-and-w20": (
+        sc('duration = 5\n[wind]\nspeed = 2.0\nturbulence = "light"\nw20 = 4.0\n'),
+        "f.toml, line 5",
+        "wind.w20 = 4.0: give a turbulence level or w20, not both",
+    ),
+    "wind-w20-nan": (
+        sc("duration = 5\n[wind]\nspeed = 2.0\nw20 = nan\n"),
+        "f.toml, line 4",
+        "wind.w20 = nan: must be finite",
+    ),
+    "wind-altitude-too-high": (
+        sc("duration = 5\n[wind]\naltitude = 500.0\n"),
+        "f.toml, line 3",
+        "wind.altitude = 500.0: must be <= 304.8 m (1000 ft: the low-altitude model's top)",
+    ),
+    "wind-seed-negative": (
+        sc("duration = 5\n[wind]\nseed = -1\n"),
+        "f.toml, line 3",
+        "wind.seed = -1: must be >= 0",
+    ),
+    "wind-unknown-key": (
+        sc("duration = 5\n[wind]\nsped = 2.0\n"),
+        "f.toml, line 3",
+        "wind.sped = 2.0: unknown key; allowed here: altitude, direction, seed, speed",
+    ),
+    "wind-lesson-level-unknown": (
+        broken_wind_lesson('levels = ["none", "light", "moderate"]', 'levels = ["light", "gale"]'),
+        "levels[1]",
+        "levels[1] = 'gale': must be one of 'none', 'light', 'moderate', 'severe'",
+    ),
+    "wind-lesson-seed-twice": (
+        broken_wind_lesson("quick_seeds = [0]", "quick_seeds = [0, 0]"),
+        "quick_seeds[1]",
+        "quick_seeds[1] = 0: is listed twice",
+    ),
+    "wind-lesson-scenario-duration": (
+        broken_wind_lesson("[scenario]\nseed = 0", "[scenario]\nduration = 5.0"),
+        "scenario.duration",
+        "each [[paths]] item gives its flight's duration",
+    ),
+    "wind-lesson-turbulence-in-scenario": (
+        broken_wind_lesson("speed = 1.5", 'speed = 1.5\nturbulence = "severe"'),
+        "scenario.wind.turbulence",
+        "the lesson's levels set it in every flight",
+    ),
+    "wind-lesson-turbulence-without-wind": (
+        broken_wind_lesson("speed = 1.5", "speed = 0.0"),
+        "scenario.wind.speed",
+        "turbulence needs a steady wind > 0 m/s",
+    ),
+    "wind-lesson-window-past-the-path": (
+        broken_wind_lesson(
+            'name = "hover"\nduration = 20.0',
+            'name = "hover"\nduration = 20.0\nwindow = [5.0, 30.0]',
+        ),
+        "paths[0].window",
+        "ends after the flight: paths[0].duration = 20 s",
+    ),
+    "wind-lesson-waypoints-back-in-time": (
+        broken_wind_lesson("{ t = 18.0, position", "{ t = 12.0, position"),
+        "paths[1].reference.points",
+        "must increase",
+    ),
+    "wind-lesson-too-many-seeds": (
+        broken_wind_lesson("seeds = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]", f"seeds = {list(range(60))}"),
+        "seeds",
+        "hours of flight records; at most 4 hours fit one lesson run",
     ),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),

@@ -44,6 +44,7 @@ from lab.app.presenter import Mode
 from lab.app.scene import QuadGeometry, QuadScene
 from lab.app.session import FlightSession, Snapshot
 from lab.app.tuning import L1Tab
+from lab.app.wind import WindArrow, WindControls
 from lab.control.architectures import L1Config
 from lab.model.errors import ParameterError
 from lab.model.rotation import euler_to_quaternion_wxyz
@@ -121,6 +122,7 @@ class ClientView:
         self.overlays = VehicleOverlays(
             client.scene, geometry, rot.F_min, rot.F_max, trail_points=TRAIL_POINTS
         )
+        self.wind_arrow = WindArrow(client.scene)
         gui = client.gui
         with client.atomic():
             gui.add_html(STYLE)
@@ -131,6 +133,7 @@ class ClientView:
                 with gui.add_folder("What you see in 3D", expand_by_default=False):
                     gui.add_markdown(LEGEND)
                 self.fly = FlyTab(gui, self, lambda what: app.present(self, what))
+                self.wind = WindControls(gui, self)
             with main.add_tab("Vehicle", viser.Icon.BOX):
                 self.vehicle = VehicleTab(gui, self, airframe)
             with main.add_tab("L1", viser.Icon.ADJUSTMENTS):
@@ -247,6 +250,7 @@ class ClientView:
         with s.lock:
             self._epoch = s.settings_epoch
             self.fly.sync(s)
+            self.wind.sync(s)
             self.vehicle.sync(s)
             self.tuning.follow_controller(s.controller)
             self.tuning.populate(s)
@@ -337,6 +341,7 @@ class ClientView:
         self.quad.set_reference(snap.reference)
         self.overlays.set_pendulum(snap.pendulum, x)
         self.overlays.set_ghosts(snap.ghosts, snap.reference)
+        self.wind_arrow.show(x[:3], snap.wind)
 
     def _draw_slow(self, frame: int, snap: Snapshot) -> None:
         s = self.session
@@ -352,6 +357,7 @@ class ClientView:
         self.plots.update(grid, values, snap.controller, snap.limits)
         self.overlays.set_trails(s.trails(values, TRAIL_POINTS))
         self.fly.show(snap)
+        self.wind.show(snap)
         self.lessons.show(snap, s)
         self.vehicle.show(snap, self._feasibility)
         self._follow(np.asarray(snap.x[:3], dtype=float))

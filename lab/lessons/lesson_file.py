@@ -51,6 +51,7 @@ SENSITIVITY_TABLES = schema.SENSITIVITY_TABLES
 CONDITIONAL_NOTES: dict[str, tuple[str, ...]] = {
     "compare": ("order_differs",),
     "tuning-contour": ("edge_minimum",),
+    "wind": ("expectation_fails",),
 }
 
 #: the lessons folder of the lab (override with L1LAB_LESSONS)

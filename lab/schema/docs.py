@@ -110,6 +110,8 @@ REFERENCES: dict[str, str] = {
     "ScenarioFile": "a scenario file's keys: docs/scenario-file.md",
     "OnboardTable": "the keys of a scenario's [onboard]: docs/scenario-file.md",
     "SensorTable": "the keys of a scenario's [sensor]: docs/scenario-file.md",
+    "WindScenario": "a scenario file's keys but duration and reference, which each "
+    "[[paths]] item gives: docs/scenario-file.md",
 }
 #: of these, the ones a page documents where they sit at its top level
 _TOP_LEVEL = ("OnboardTable", "SensorTable")
@@ -151,7 +153,7 @@ def table(model: type[BaseModel], where: str = "", skip: frozenset[str] = frozen
                 continue
         if members is not None:
             for m in members:
-                later.append((f'[{key}] type = "{_member_tag(m)}"', m))
+                later.append((f'{where}{" " if where else ""}[{key}] type = "{_member_tag(m)}"', m))
             continue
         if get_origin(base) is Literal and len(get_args(base)) == 1:
             here = f"{where} `{key}`" if where else f"`{key}`"

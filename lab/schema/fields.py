@@ -224,7 +224,7 @@ def table_of(cls: type, name: str, keys: dict[str, Key], prefix: str = "") -> ty
         tp = Annotated[
             k.tp,
             Field(gt=k.gt, ge=k.ge, lt=k.lt, le=k.le, allow_inf_nan=k.allow_inf)
-            if k.tp is float
+            if k.tp is float or k.tp == float | None
             else Field(gt=k.gt, ge=k.ge, lt=k.lt, le=k.le),
             Doc(unit=k.unit, why=k.why),
         ]

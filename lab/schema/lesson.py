@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, create_model
 
 from lab.control.ilc import ILCParams
 from lab.model.errors import InputFileError, ParameterError
+from lab.model.wind import LEVELS
 from lab.resources import find_lesson, lessons_dir
 from lab.schema import limits
 from lab.schema.controllers import BlockName, ControllerName
@@ -38,8 +39,24 @@ from lab.schema.fields import (
     whole,
 )
 from lab.schema.files import parse_toml, read_text, split_front_matter
-from lab.schema.problems import Doc, Loc, Refused, at, problems_from, raise_problems, refuse
-from lab.schema.scenario import Onboard_, ScenarioFile, Sensor_, build, load_airframe_at
+from lab.schema.problems import (
+    Doc,
+    Loc,
+    Problem,
+    Refused,
+    at,
+    problems_from,
+    raise_problems,
+    refuse,
+)
+from lab.schema.scenario import (
+    Onboard_,
+    ReferenceTable,
+    ScenarioFile,
+    Sensor_,
+    build,
+    load_airframe_at,
+)
 
 LessonName = Annotated[
     str,
@@ -89,6 +106,14 @@ Notes = Annotated[
 QuickDuration = Annotated[Duration, Field(description="flight length under --quick")]
 
 
+#: the controllers a lesson flies side by side
+Variants = Annotated[
+    list[ControllerName],
+    Field(min_length=1, max_length=limits.VARIANTS_MAX, description="the controllers flown"),
+    Doc(expects="a list of controllers", why="each is a flight"),
+]
+
+
 class Common(Table):
     """The keys every lesson has."""
 
@@ -116,11 +141,7 @@ class Compare(Common):
     """experiment = "compare": one scenario flown by several controllers (eq. 7.7)."""
 
     experiment: Literal["compare"]
-    variants: Annotated[
-        list[ControllerName],
-        Field(min_length=1, max_length=limits.VARIANTS_MAX, description="the controllers flown"),
-        Doc(expects="a list of controllers", why="each is a flight"),
-    ] = ["baseline"]
+    variants: Variants = ["baseline"]
     window: Window = None  # type: ignore[assignment]
     quick_duration: QuickDuration = None  # type: ignore[assignment]
     scenario: Annotated[ScenarioFile, Field(description="the flight (a scenario file's keys)")]
@@ -511,6 +532,79 @@ class AdaptationLaw(Common):
     ]
 
 
+#: the keys a wind lesson's [[paths]] item gives each of its flights
+_PATH_KEYS = ("duration", "reference")
+WindScenario = create_model(
+    "WindScenario",
+    __base__=Table,
+    __doc__="[scenario] of a wind lesson: a scenario file's keys but duration and reference, "
+    "which each [[paths]] item gives.",
+    **{k: (f.annotation, f) for k, f in ScenarioFile.model_fields.items() if k not in _PATH_KEYS},
+)
+WindScenario.unknown_keys = {  # type: ignore[attr-defined]
+    k: f"each [[paths]] item gives its flight's {k}" for k in _PATH_KEYS
+}
+
+
+class WindPath(Table):
+    """A [[paths]] item of a wind lesson: one flight of every level, seed and controller."""
+
+    name: Annotated[Label, Field(description="the path's name (its rows and metrics)")]
+    duration: Annotated[Duration, Field(description="flight length")]
+    window: Annotated[
+        Window, Field(description="the metric window (default: the whole flight)")
+    ] = None  # type: ignore[assignment]
+    reference: Annotated[
+        ReferenceTable,
+        Field(description="the desired position and heading (a scenario's [reference])"),
+    ]
+
+
+Seeds = Annotated[
+    list[whole(ge=0)],  # type: ignore[misc]
+    Field(min_length=1, max_length=limits.WIND_SEEDS_MAX),
+    Doc(
+        expects="a list of whole numbers >= 0",
+        why="each is a flight per path, level and controller",
+    ),
+]
+
+
+class Wind(Common):
+    """experiment = "wind": paths flown in a steady wind with Dryden turbulence, at several
+    levels and gust seeds, by several controllers (eq. 7.7; docs/wind.md)."""
+
+    experiment: Literal["wind"]
+    variants: Variants = ["baseline"]
+    levels: Annotated[
+        list[Literal[tuple(LEVELS)]],  # type: ignore[misc]
+        Field(min_length=1, max_length=len(LEVELS),
+              description='turbulence levels ("none": the steady wind alone)'),
+    ] = ["light", "moderate"]  # fmt: skip
+    seeds: Annotated[
+        Seeds, Field(description="gust seeds (a level without gusts flies the first)")
+    ] = [0]
+    quick_seeds: Annotated[
+        Seeds, Field(description="gust seeds under --quick (default: seeds)")
+    ] = None  # type: ignore[assignment]
+    quick_duration: Annotated[
+        Duration, Field(description="longest flight under --quick (a path's window ends there)")
+    ] = None  # type: ignore[assignment]
+    scenario: Annotated[
+        WindScenario,
+        Field(description="what every flight shares: vehicle, sensor, the steady wind in "
+              "[scenario.wind] (the levels set its turbulence, the seeds its seed)"),
+    ] = WindScenario()  # fmt: skip
+    paths: Annotated[
+        list[WindPath],
+        Field(min_length=1, max_length=limits.ROWS_MAX, description="the flights"),
+        Doc(
+            expects="a list of [[paths]] tables",
+            why="each is a flight per level, seed and controller",
+        ),
+    ]
+
+
 FrontMatter = Annotated[
     Compare
     | Model
@@ -521,7 +615,8 @@ FrontMatter = Annotated[
     | TuningContour
     | AdaptationLaw
     | TuningGuideline
-    | SharedTrajectory,
+    | SharedTrajectory
+    | Wind,
     Field(discriminator="experiment"),
 ]
 
@@ -530,7 +625,7 @@ EXPERIMENTS: dict[str, type[Common]] = {
     "compare": Compare, "model": Model, "load-limits": LoadLimits, "observability": Observability,
     "l1-basics": L1Basics, "ilc": ILC, "tuning-contour": TuningContour,
     "adaptation-law": AdaptationLaw, "tuning-guideline": TuningGuideline,
-    "shared-trajectory": SharedTrajectory,
+    "shared-trajectory": SharedTrajectory, "wind": Wind,
 }  # fmt: skip
 
 #: the keys of each experiment's scenario tables
@@ -840,9 +935,85 @@ def _check_shared_trajectory(
     _budget(("fleet",), "[[fleet]]", flights * (tr.settle + tr.duration))
 
 
+def wind_flight(doc: Wind, raw: dict, i: int, level: str, seed: int, quick: bool) -> dict:
+    """The scenario data of a wind lesson's flight: path ``i`` at ``level`` (the steady
+    wind alone for "none"; no wind at all for None) with the gust ``seed``."""
+    path = doc.paths[i]
+    data = dict(raw.get("scenario", {}))
+    data["duration"] = path.duration
+    if quick and doc.quick_duration is not None:
+        data["duration"] = min(path.duration, doc.quick_duration)
+    data["reference"] = raw["paths"][i]["reference"]
+    wind = {**data.get("wind", {}), "turbulence": level, "seed": seed}
+    data["wind"] = {} if level is None else wind
+    data["name"] = f"wind-{path.name}-{level or 'calm'}-s{seed}"
+    return data
+
+
+def wind_window(doc: Wind, i: int, quick: bool) -> tuple[float, float]:
+    """The metric window [s] of path ``i`` (its flight under --quick may end earlier)."""
+    path = doc.paths[i]
+    duration = path.duration
+    if quick and doc.quick_duration is not None:
+        duration = min(duration, doc.quick_duration)
+    t0, t1 = path.window if path.window is not None else (0.0, duration)
+    return float(t0), float(min(t1, duration))
+
+
+def _check_wind(doc: Wind, raw: dict, base: Path | None, scenarios: dict) -> None:
+    for key in ("variants", "levels", "seeds", "quick_seeds"):
+        items = getattr(doc, key) or []
+        for i, v in enumerate(items):
+            if v in items[:i]:
+                refuse((key, i), v, "is listed twice")
+    for key, by in (("turbulence", "levels"), ("seed", "seeds")):
+        if key in raw.get("scenario", {}).get("wind", {}):
+            value = raw["scenario"]["wind"][key]
+            refuse(("scenario", "wind", key), value, f"the lesson's {by} set it in every flight")
+    names = [p.name for p in doc.paths]
+    for i, p in enumerate(doc.paths):
+        if p.name in names[:i]:
+            refuse(("paths", i, "name"), p.name, "another path has this name")
+        if p.window is not None:
+            t0, t1 = p.window
+            if not t0 < t1:
+                refuse(("paths", i, "window"), p.window, "must have t0 < t1 [s]")
+            if t1 > p.duration:
+                why = f"ends after the flight: paths[{i}].duration = {p.duration:g} s"
+                refuse(("paths", i, "window"), p.window, why)
+        if doc.quick_duration is not None and wind_window(doc, i, True)[0] >= doc.quick_duration:
+            refuse(("quick_duration",), doc.quick_duration,
+                   f"ends before paths[{i}]'s window starts")  # fmt: skip
+    # every flight's scenario, as the run builds it; a problem of the path's own keys is
+    # named there, any other under [scenario]
+    relocate = {("scenario", k): k for k in _PATH_KEYS}
+    for i in range(len(doc.paths)):
+        for level in (None, *doc.levels):
+            sc = ScenarioFile.model_validate(
+                wind_flight(doc, raw, i, level, 0, False), context={"base": base}
+            )
+            try:
+                build(sc, base, doc.name, ("scenario",))
+            except Refused as exc:
+                moved = []
+                for pr in exc.problems:
+                    key = relocate.get(pr.loc[:2])
+                    loc = ("paths", i, key, *pr.loc[2:]) if key else pr.loc
+                    moved.append(Problem(loc, pr.value, pr.reason))
+                raise Refused(moved) from None
+    gusty = sum(LEVELS[level] > 0 for level in doc.levels)
+    for key, seeds, quick in (("seeds", doc.seeds, False), ("quick_seeds", doc.quick_seeds, True)):
+        seeds = seeds or doc.seeds
+        n = 1 + (len(doc.levels) - gusty) + gusty * len(seeds)  # calm, no gusts, gusts
+        seconds = sum(wind_window(doc, i, quick)[1] for i in range(len(doc.paths)))
+        flown = n * len(doc.variants) * seconds
+        _budget((key,), seeds, flown, flown)
+
+
 _CHECKS = {
     "compare": _check_compare, "model": _check_model, "load-limits": _check_load_limits,
     "observability": _check_observability, "l1-basics": _check_l1_basics, "ilc": _check_ilc,
     "tuning-contour": _check_tuning_contour, "adaptation-law": _check_adaptation_law,
     "tuning-guideline": _check_tuning_guideline, "shared-trajectory": _check_shared_trajectory,
+    "wind": _check_wind,
 }  # fmt: skip

@@ -54,6 +54,13 @@ SPEED_MAX = 1_000.0
 SPIN_MAX = 1_000.0
 ANGLE_MAX = 100.0
 
+#: strongest steady wind and W20 [m/s]: past hurricane force (33 m/s); at 50 m/s the gusts'
+#: fastest break frequency, V / L_w at 10 ft, is 2.6 Hz, far below their 200 Hz sampling
+WIND_MAX = 50.0
+
+#: most gust seeds of a wind lesson (each is a flight per path, level and controller)
+WIND_SEEDS_MAX = 100
+
 #: strongest gravity [m/s^2] (Jupiter's is 24.8)
 GRAVITY_MAX = 30.0
 

@@ -21,6 +21,7 @@ from lab.model.airframe import Airframe
 from lab.model.dynamics import G_EARTH
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
+from lab.model.wind import ALTITUDE_MAX, LEVELS, WindParams
 from lab.schema import limits
 from lab.schema.controllers import ControllerName
 from lab.schema.fields import (
@@ -133,6 +134,32 @@ Baseline_ = table_of(
         "body_clip": Key("-", gt=0.0),
     },
     "baseline",
+)
+#: why the wind's speeds are bounded
+_HURRICANE = f"{limits.WIND_MAX:g} m/s is past hurricane force, 33 m/s"
+Wind_ = table_of(
+    WindParams,
+    "WindTable",
+    {
+        "speed": Key(
+            "m/s",
+            ge=0.0,
+            le=limits.WIND_MAX,
+            why=f"a speed: turn the direction for the other way; {_HURRICANE}",
+        ),
+        "direction": Key("deg", ge=-360.0, le=360.0, why="a turn either way"),
+        "turbulence": Key("-", tp=Literal[tuple(LEVELS)]),
+        "w20": Key(
+            "m/s",
+            tp=float | None,
+            gt=0.0,
+            le=limits.WIND_MAX,
+            why=f"leave it out for no turbulence; {_HURRICANE}",
+        ),
+        "altitude": Key("m", gt=0.0, le=ALTITUDE_MAX, why="1000 ft: the low-altitude model's top"),
+        "seed": Key("-", tp=int, ge=0),
+    },
+    "wind",
 )
 
 
@@ -397,6 +424,7 @@ class ScenarioFile(Table):
     onboard: Onboard_ = Onboard_()  # type: ignore[valid-type]
     baseline: Baseline_ = Baseline_()  # type: ignore[valid-type]
     l1: L1_ = None  # type: ignore[assignment]
+    wind: Wind_ = Wind_()  # type: ignore[valid-type]
 
 
 # ----------------------------------------------------------------- building the core's objects
@@ -575,6 +603,7 @@ def build(
         ("volume", FlightVolume),
         ("onboard", OnboardParams),
         ("baseline", BaselineParams),
+        ("wind", WindParams),
     ):
         with at((*loc, key)):
             kwargs[key] = cls(**getattr(doc, key).model_dump())

@@ -21,6 +21,7 @@ EXPERIMENTS = {
     "tuning-guideline": "tuning_guideline",
     "adaptation-law": "adaptation_law",
     "shared-trajectory": "shared_trajectory",
+    "wind": "wind",
 }
 
 
