@@ -19,7 +19,7 @@ from importlib import metadata
 from pathlib import Path
 
 #: the subpackages whose modules are compiled with numba
-COMPILED = ("model", "control", "sim")
+COMPILED = ("model", "estimation", "control", "sim")
 _KEEP = 3
 
 

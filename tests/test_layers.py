@@ -1,7 +1,7 @@
 """The package's layers: no import cycles, and the core never imports what sits above it.
 
 Every import statement counts, at the top of a module or inside a function (a cycle hidden
-in a function is still a cycle). Layers from the bottom: model, control, sim; above them
+in a function is still a cycle). Layers from the bottom: model, estimation, control, sim; above them
 analysis and lessons; then the app, the benchmark and the command line.
 """
 
@@ -17,8 +17,9 @@ LAB = Path(__file__).resolve().parents[1] / "lab"
 #: what each layer may import from the lab (besides itself)
 ALLOWED = {
     "model": set(),
-    "control": {"model"},
-    "sim": {"model", "control", "resources"},
+    "estimation": {"model"},
+    "control": {"model", "estimation"},
+    "sim": {"model", "estimation", "control", "resources"},
 }
 
 

@@ -27,6 +27,7 @@ from numba import njit
 
 from lab.control.onboard import clip
 from lab.control.params import kernel_view, require_finite, require_positive, to_kernel
+from lab.model.rotation import wrap_angle
 
 #: baseline state: the measured acceleration's filter (eq. 7.3 needs r_ddot)
 BASELINE_STATE = np.dtype(
@@ -72,12 +73,6 @@ class BaselineParams:
 
 
 BaselineKernel = kernel_view(BaselineParams, "BaselineKernel")
-
-
-@njit(cache=True)
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 @njit(cache=True)

@@ -25,11 +25,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from lab.control.onboard import OnboardParams
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 
@@ -134,6 +135,36 @@ class ReferenceSample(_Sample):
         return float(self.array[6])
 
 
+class SensorSamples:
+    """Every motion-capture sample since the last delivery, with the rotor forces commanded.
+
+    What an estimator needs besides the measurements: the inputs of the model (the rotor
+    forces u_i of eq. 4.41, as the onboard controller commanded them; never the truth's
+    state or its acting forces). Read-only arrays:
+
+    Attributes:
+        t: sample times [s], shape (n,).
+        y: the samples, shape (n, 12), each in the layout of :class:`Measurement`.
+        forces: the mean rotor forces F_1..F_4 [N] the onboard controller commanded over
+            the sample period that ends at each sample, shape (n, 4) (its first sample
+            carries the forces commanded at the start of the flight).
+        rate: the sensor's sample rate [Hz].
+    """
+
+    __slots__ = ("forces", "rate", "t", "y")
+
+    def __init__(self, t: np.ndarray, y: np.ndarray, forces: np.ndarray, rate: float) -> None:
+        for a in (t, y, forces):
+            a.flags.writeable = False
+        self.t, self.y, self.forces, self.rate = t, y, forces, float(rate)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def __repr__(self) -> str:
+        return f"SensorSamples({len(self)} samples at {self.rate:g} Hz)"
+
+
 @dataclass(frozen=True)
 class VehicleModel:
     """What a controller may know about the vehicle: its **model**, never the truth.
@@ -148,6 +179,12 @@ class VehicleModel:
         tilt_max: the onboard controller's roll and pitch command limit [rad].
         climb_rate_max: its climb-rate command limit [m/s].
         yaw_rate_max: its yaw-rate command limit [rad/s].
+        onboard: the onboard controller's gains and response, as the lab emulates it
+            (:class:`~lab.control.onboard.OnboardParams`; its thrust and torques use
+            ``mass``): what a controller needs to predict what its commands do.
+        sensor_rate: the motion-capture sample rate [Hz].
+        sensor_noise: the sensor's noise standard deviations (12, in the layout of
+            :class:`Measurement`): its data sheet, for an estimator's measurement model.
     """
 
     mass: MassProperties
@@ -159,6 +196,9 @@ class VehicleModel:
     tilt_max: float
     climb_rate_max: float
     yaw_rate_max: float
+    onboard: OnboardParams = field(default_factory=OnboardParams)
+    sensor_rate: float = 200.0
+    sensor_noise: tuple[float, ...] = (0.0,) * MEAS_SIZE
 
 
 @dataclass(frozen=True)
@@ -195,6 +235,9 @@ class Controller:
     Params: ClassVar[type] = NoParams
     rate: float = COMMAND_RATE
     signals: tuple[Signal, ...] = ()
+    #: True: before each step the lab calls :meth:`observe` with the sensor samples since
+    #: the previous step (an estimator inside the controller reads them)
+    observes: bool = False
 
     def __init__(self, params: Any = None) -> None:
         self.params = self.Params() if params is None else params
@@ -216,6 +259,11 @@ class Controller:
         with :attr:`signals`, ``(command, {name: value, ...})`` with a value for each.
         """
         raise NotImplementedError
+
+    def observe(self, samples: SensorSamples) -> None:
+        """With :attr:`observes`: the samples since the previous step, and the rotor forces
+        the onboard controller commanded (called before :meth:`step`, at the sensor's
+        latency like the measurement ``y``)."""
 
     @property
     def name(self) -> str:

@@ -273,6 +273,16 @@ def _step_error(
     return ControllerError(path, line or _line_of(cls.step), f"{cls.__name__}.step", reason)
 
 
+def observe_error(controller: Controller, exc: BaseException) -> ControllerError:
+    """The ControllerError for a controller whose ``observe`` raised (names its file, the
+    line and the reason; a ParameterError's own message, e.g. a refused setting)."""
+    cls = type(controller)
+    path = _file_of(cls)
+    line = _error_line(exc, Path(path)) or _line_of(cls.observe)
+    reason = str(exc) if isinstance(exc, ParameterError) else f"raised {type(exc).__name__}: {exc}"
+    return ControllerError(path, line, f"{cls.__name__}.observe", reason)
+
+
 def call_step(
     controller: Controller, t: float, y: Any, r: Any, names: tuple[str, ...]
 ) -> tuple[tuple[float, float, float, float], list[float]]:

@@ -31,7 +31,7 @@ from numba import njit
 
 from lab.model.mass_properties import MassProperties
 from lab.model.records import records
-from lab.model.rotation import dcm_from_trig
+from lab.model.rotation import dcm_BI, dcm_from_trig
 
 #: standard gravity [m/s^2]
 G_EARTH = 9.81
@@ -220,6 +220,25 @@ def derivative_at(
             + Mi[i, 4] * b4
             + Mi[i, 5] * b5
         )
+
+
+@njit(cache=True)
+def measured_state(x: np.ndarray, out: np.ndarray) -> None:
+    """The motion-capture outputs of the state ``x``, noise-free, into ``out`` (12).
+
+    ``[r_I (3), Euler (3), v_I (3), omega_B (3)]``, the layout of
+    :class:`lab.control.interface.Measurement`, with the velocity in inertial components,
+    ``v_I = C_IB v_B``. The one definition of what the sensor measures: the simulator's
+    sensor adds its noise to it, the estimator (:mod:`lab.estimation`) predicts it.
+    """
+    vx, vy, vz = to_inertial(dcm_BI(x[3], x[4], x[5]), x[6], x[7], x[8])
+    for i in range(6):
+        out[i] = x[i]
+    out[6] = vx
+    out[7] = vy
+    out[8] = vz
+    for i in range(9, 12):
+        out[i] = x[i]
 
 
 @njit(cache=True)

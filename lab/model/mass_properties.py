@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from lab.model.errors import MassPropertiesError
 
@@ -63,6 +64,41 @@ def _as_mass(name: str, value: object) -> float:
     return m
 
 
+@njit(cache=True)
+def mass_matrix_into(m: float, r_off: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
+    """Write the 6x6 generalised mass matrix M of eq. 4.32 (about O_B, body frame) into
+    ``out``: ``[[m 1, -m r_off^x], [m r_off^x, J]]`` for m [kg], r_off [m], J about O_B.
+
+    The one definition of M: :meth:`MassProperties.mass_matrix` and the compiled code that
+    builds a vehicle from estimated mass properties (:mod:`lab.estimation`) both call it.
+    """
+    rx, ry, rz = r_off[0], r_off[1], r_off[2]
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = 0.0
+    for i in range(3):
+        out[i, i] = m
+        for j in range(3):
+            out[3 + i, 3 + j] = J[i, j]
+    # m r_off^x in the lower-left block, its transpose -m r_off^x in the upper-right
+    out[3, 1], out[3, 2] = -m * rz, m * ry
+    out[4, 0], out[4, 2] = m * rz, -m * rx
+    out[5, 0], out[5, 1] = -m * ry, m * rx
+    for i in range(3):
+        for j in range(3):
+            out[i, 3 + j] = out[3 + j, i]
+
+
+@njit(cache=True)
+def parallel_axis_into(J_cg: np.ndarray, m: float, r_off: np.ndarray, out: np.ndarray) -> None:
+    """Write the inertia about O_B, ``J_cg + m (|r_off|^2 1 - r_off r_off^T)`` [kg m^2],
+    into ``out`` (the parallel-axis theorem; the CG at ``r_off`` from O_B)."""
+    rr = r_off[0] * r_off[0] + r_off[1] * r_off[1] + r_off[2] * r_off[2]
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = J_cg[i, j] + m * ((rr if i == j else 0.0) - r_off[i] * r_off[j])
+
+
 def point_inertia(mass: float, position: np.ndarray) -> np.ndarray:
     """Inertia about O_B of a point mass at ``position`` (body frame) [kg m^2]."""
     p = np.asarray(position, dtype=float)
@@ -71,7 +107,11 @@ def point_inertia(mass: float, position: np.ndarray) -> np.ndarray:
 
 def parallel_axis(J_cg: np.ndarray, m: float, r_off: np.ndarray) -> np.ndarray:
     """Inertia about O_B from the inertia about the CG (the CG at ``r_off`` from O_B)."""
-    return np.asarray(J_cg, dtype=float) + point_inertia(m, r_off)
+    out = np.zeros((3, 3))
+    parallel_axis_into(
+        np.ascontiguousarray(J_cg, dtype=float), float(m), np.array(r_off, dtype=float), out
+    )
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,18 +211,8 @@ class MassProperties:
 
     def mass_matrix(self) -> np.ndarray:
         """The 6x6 generalised mass matrix M of eq. 4.32 (about O_B, body frame)."""
-        rx = np.array(
-            [
-                [0.0, -self.r_off[2], self.r_off[1]],
-                [self.r_off[2], 0.0, -self.r_off[0]],
-                [-self.r_off[1], self.r_off[0], 0.0],
-            ]
-        )
         M = np.zeros((6, 6))
-        M[:3, :3] = self.m * np.eye(3)
-        M[:3, 3:] = -self.m * rx
-        M[3:, :3] = self.m * rx
-        M[3:, 3:] = self.J
+        mass_matrix_into(self.m, np.array(self.r_off), np.array(self.J), M)
         return M
 
     # ----------------------------------------------------------------- payloads

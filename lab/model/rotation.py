@@ -26,6 +26,12 @@ from numba import njit
 
 
 @njit(cache=True)
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@njit(cache=True)
 def cross_matrix(a: np.ndarray) -> np.ndarray:
     """The cross operator a^x of eq. 4.9: ``cross_matrix(a) @ b == np.cross(a, b)``."""
     out = np.zeros((3, 3))

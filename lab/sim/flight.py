@@ -27,12 +27,13 @@ from lab.control.interface import (
     Controller,
     Measurement,
     ReferenceSample,
+    SensorSamples,
     VehicleModel,
     period_of,
     require_rate,
 )
 from lab.control.onboard import ONBOARD_STATE, OnboardParams
-from lab.control.plugins import ControllerError, call_step, check_declarations
+from lab.control.plugins import ControllerError, call_step, check_declarations, observe_error
 from lab.control.stacks import CompiledController, L1Augmented, external_kernel
 from lab.model.dynamics import VEHICLE, X_SIZE, pack_vehicle
 from lab.model.equilibrium import hover_trim, require_hover
@@ -49,6 +50,9 @@ from lab.sim.sensors import NoiseStream
 
 #: width of the signal record: the built-in controllers' 15 (and one spare) at least
 MIN_SIGNALS = 16
+#: sensor samples the flight hands an observer at most at once (the kernel's sample ring
+#: holds this many, plus the sensor's latency): a flight with an observer flies in pieces
+OBSERVED_SAMPLES = 128
 
 
 def _count_multiples(k0: int, k1: int, every: int) -> int:
@@ -70,6 +74,9 @@ def vehicle_model(sc: Scenario) -> VehicleModel:
         tilt_max=ob.tilt_max,
         climb_rate_max=ob.climb_rate_max,
         yaw_rate_max=ob.yaw_rate_max,
+        onboard=ob,
+        sensor_rate=sc.sensor.rate,
+        sensor_noise=tuple(float(v) for v in sc.sensor.noise_std()),
     )
 
 
@@ -93,6 +100,12 @@ class Flight:
             :class:`~lab.control.interface.Controller`; it is reset for the flight).
         compiled: let the kernel step a built-in controller itself (False: call it from
             Python like any other controller; the flight is the same, only slower).
+        observer: something that watches the flight as the off-board computer does, beside
+            the controller (an estimator, :class:`lab.estimation.estimator.MassEstimator`):
+            ``observer.reset(model)`` at every reset with the controllers'
+            :class:`~lab.control.interface.VehicleModel`, then ``observer.observe(samples)``
+            with every sensor sample (:class:`~lab.control.interface.SensorSamples`, after
+            the sensor's latency) as the flight goes on. It never sees the truth.
     """
 
     def __init__(
@@ -102,8 +115,10 @@ class Flight:
         keep_logs: bool = True,
         controller: Controller | None = None,
         compiled: bool = True,
+        observer: object | None = None,
     ) -> None:
         self.scenario = sc = scenario
+        self.observer = observer
         self.keep_logs = keep_logs
         self.compiled = compiled
         rot = sc.airframe.rotor
@@ -196,9 +211,33 @@ class Flight:
         elif not hasattr(self, "ctrl_kernel") or self.ctrl_kernel.kind != K.KIND_EXTERNAL:
             self.ctrl_kernel = external_kernel()
 
+    def _available(self) -> int:
+        """The samples the off-board computer has now: up to the one the controller reads."""
+        return max(int(self.state.clock.n_samples[0]) - self.latency_samples, 0)
+
+    def _samples(self, who: str) -> SensorSamples:
+        """The sensor samples ``who`` has not been given yet, with the commanded forces."""
+        st = self.state
+        j0, j1 = self._delivered[who], self._available()
+        n_buf = st.meas_buf.shape[0]
+        if j1 - j0 > n_buf - self.latency_samples - 1:  # cannot happen: pieces are short
+            raise RuntimeError(f"{who}: {j1 - j0} sensor samples overran the ring of {n_buf}")
+        rows = np.arange(j0, j1) % n_buf
+        self._delivered[who] = j1
+        t = np.arange(j0, j1) * (self.sensor_every * self.dt)
+        return SensorSamples(t, st.meas_buf[rows], st.force_buf[rows], self.scenario.sensor.rate)
+
     def _call_controller(self, ref_row: np.ndarray) -> None:
         """The command tick the kernel stopped at: run the controller's step from Python."""
         st = self.state
+        if self.controller.observes:  # type: ignore[union-attr]
+            try:
+                self.controller.observe(self._samples("controller"))  # type: ignore[union-attr]
+            except Exception as exc:
+                st.clock.waiting[0] = False
+                st.clock.stop[0] = K.STOP_CONTROLLER
+                self.error = observe_error(self.controller, exc)  # type: ignore[arg-type]
+                raise self.error from exc
         y = st.delayed.copy()
         y.flags.writeable = False
         r = ref_row.copy()
@@ -241,7 +280,7 @@ class Flight:
         start = self.plan.fixed_forces if self.motors else trim.forces
         clock = records(K.CLOCK)
         clock["stop"] = K.STOP_RUNNING
-        meas_buf = np.zeros((self.latency_samples + 2, 12))
+        meas_buf = np.zeros((self.latency_samples + OBSERVED_SAMPLES + 2, 12))
         K.sense(x, np.zeros(12), meas_buf[0])
         meas_buf[:] = meas_buf[0]
         self.state = K.FlightState(
@@ -250,6 +289,8 @@ class Flight:
             F_act=np.array(start, dtype=float),
             clock=clock,
             meas_buf=meas_buf,
+            force_buf=np.tile(np.array(start, dtype=float), (meas_buf.shape[0], 1)),
+            F_acc=np.zeros(5),
             delayed=np.zeros(12),
             onboard=records(ONBOARD_STATE),
             cmd=np.zeros(4),
@@ -257,6 +298,10 @@ class Flight:
             sig=np.zeros(self.n_sig),
         )
         self._reset_controller()
+        #: the next sample to hand the controller and the observer (see _samples)
+        self._delivered = {"controller": 0, "observer": 0}
+        if self.observer is not None:
+            self.observer.reset(self.vehicle_model)  # type: ignore[attr-defined]
         self._noise = NoiseStream(sc.sensor, sc.seed)
         self._logs: list[tuple[np.ndarray, ...]] = []
         #: what stopped the controller, if it failed (a ControllerError)
@@ -350,16 +395,22 @@ class Flight:
         )
         written = 0
         step, waiting, n_samples = clock.step, clock.waiting, clock.n_samples
+        # with an observer, pieces short enough for the kernel's ring of samples
+        piece = n if self.observer is None else OBSERVED_SAMPLES * self.sensor_every
         with contextlib.suppress(ControllerError):  # the flight stops; self.error says why
-            written = K.advance(n, self.plan, self.state, self.ctrl_kernel, ref, noise, logs)
-            while waiting[0]:  # a command tick for a controller stepped in Python
+            while self.stop_code == K.STOP_RUNNING:
                 done = int(step[0]) - k0
-                self._call_controller(ref[done])
+                if waiting[0]:  # a command tick for a controller stepped in Python
+                    self._call_controller(ref[done])
+                elif done >= n:
+                    break
                 part = K.FlightLog(*(a[written:] for a in logs))
                 written += K.advance(
-                    n - done, self.plan, self.state, self.ctrl_kernel, ref[done:],
+                    min(n - done, piece), self.plan, self.state, self.ctrl_kernel, ref[done:],
                     noise[int(n_samples[0]) - j0 :], part,
                 )  # fmt: skip
+                if self.observer is not None:
+                    self.observer.observe(self._samples("observer"))  # type: ignore[attr-defined]
         self.last_logs = tuple(a[:written] for a in logs)
         if self.keep_logs:
             self._logs.append(self.last_logs)
@@ -510,6 +561,7 @@ class Flight:
         self.state.clock.n_commands[0] = max(n_next, 0)
         self.state = self.state._replace(sig=np.zeros(self.n_sig))
         self._reset_controller()
+        self._delivered["controller"] = self._available()  # it observes from now on
 
     def result(self) -> Result:
         """The recorded flight so far."""

@@ -36,11 +36,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from lab.control.baseline import wrap_angle
 from lab.control.onboard import onboard_step
 from lab.control.stacks import KIND_EXTERNAL, BuiltinKernel, builtin_step
-from lab.model.dynamics import rk4_step, to_body, to_inertial
-from lab.model.rotation import dcm_BI
+from lab.model.dynamics import measured_state, rk4_step, to_body
+from lab.model.rotation import dcm_BI, wrap_angle
 
 #: the flight's clocks and flags (one record)
 CLOCK = np.dtype(
@@ -139,7 +138,12 @@ class FlightState(NamedTuple):
         F_cmd: rotor forces commanded by the onboard controller [N].
         F_act: rotor forces acting (after the motor lag) [N].
         clock: the :data:`CLOCK` record (in an array of one).
-        meas_buf: ring buffer of the last sensor samples (n, 12).
+        meas_buf: ring buffer of the last sensor samples (n, 12); sample j in row j % n.
+        force_buf: beside it, the rotor forces the onboard controller commanded over the
+            sample period that ends at each sample, their mean [N] (n, 4): the inputs an
+            estimator pairs with the samples (:class:`lab.control.interface.SensorSamples`).
+        F_acc: the commanded forces summed over the current sample period [N] (4), and the
+            number of steps summed (1).
         delayed: the sample the off-board controller reads now (12).
         onboard: the onboard controller's state (one ``ONBOARD_STATE`` record).
         cmd: the last command sent: roll, pitch, yaw rate, climb rate (4).
@@ -152,6 +156,8 @@ class FlightState(NamedTuple):
     F_act: np.ndarray
     clock: np.ndarray
     meas_buf: np.ndarray
+    force_buf: np.ndarray
+    F_acc: np.ndarray
     delayed: np.ndarray
     onboard: np.ndarray
     cmd: np.ndarray
@@ -178,16 +184,22 @@ class FlightLog(NamedTuple):
 
 @njit(cache=True)
 def sense(x: np.ndarray, noise: np.ndarray, out: np.ndarray) -> None:
-    """Motion-capture output of the truth: position_I, Euler, velocity_I, omega_B, plus noise."""
-    vx, vy, vz = to_inertial(dcm_BI(x[3], x[4], x[5]), x[6], x[7], x[8])  # velocity_I
-    for i in range(6):
-        out[i] = x[i] + noise[i]
+    """Motion-capture output of the truth: position_I, Euler, velocity_I, omega_B, plus noise
+    (:func:`lab.model.dynamics.measured_state`; the heading wrapped to [-pi, pi))."""
+    measured_state(x, out)
+    for i in range(12):
+        out[i] += noise[i]
     out[5] = wrap_angle(out[5])
-    out[6] = vx + noise[6]
-    out[7] = vy + noise[7]
-    out[8] = vz + noise[8]
-    for i in range(9, 12):
-        out[i] = x[i] + noise[i]
+
+
+@njit(cache=True)
+def mean_forces(F_acc: np.ndarray, F_cmd: np.ndarray, out: np.ndarray) -> None:
+    """The mean of the commanded rotor forces summed in ``F_acc`` into ``out`` (``F_cmd``
+    itself before any step was summed), and ``F_acc`` cleared for the next sample period."""
+    for r in range(4):
+        out[r] = F_acc[r] / F_acc[4] if F_acc[4] > 0.0 else F_cmd[r]
+    for r in range(5):
+        F_acc[r] = 0.0
 
 
 @njit(cache=True)
@@ -301,6 +313,7 @@ def advance(
             if k % plan.sensor_every == 0:
                 j = clock.n_samples
                 sense(x, noise[j - j0], meas_buf[j % n_buf])
+                mean_forces(state.F_acc, state.F_cmd, state.force_buf[j % n_buf])
                 clock.n_samples = j + 1
             # position-level controller at the command rate, on the delayed sample
             if not plan.motors and k >= np.floor(clock.n_commands * plan.command_period + 0.5):
@@ -333,6 +346,9 @@ def advance(
                     plan.onboard, plan.model[0], state.onboard[0], received, fresh[3:6],
                     fresh[9:12], fresh[8], onboard_dt, state.F_cmd,
                 )  # fmt: skip
+        for r in range(4):  # what the onboard controller commands during this step
+            state.F_acc[r] += state.F_cmd[r]
+        state.F_acc[4] += 1.0
         # log the state at time t_k
         if k % plan.log_every == 0 and n_log < log.t.shape[0]:
             log.t[n_log] = k * plan.dt

@@ -1,0 +1,408 @@
+"""The estimator of the state and the ten mass properties, fed with sensor samples.
+
+:class:`MassEstimator` runs the compiled filter of :mod:`lab.estimation.ukf` on every
+sensor sample, with the rotor forces the onboard controller commanded (the inputs of the
+observability analysis, eq. 4.41): a flight hands it
+:class:`~lab.control.interface.SensorSamples` beside any controller
+(``Flight(..., observer=...)``), or a controller owns one and feeds it from its own
+``observe`` (:class:`lab.control.parametric.Parametric`). It never sees the truth.
+:class:`EstimatorSettings` are its settings, checked on construction;
+:class:`MassEstimate` is what it reports, each value with its standard deviation.
+docs/estimation.md is the design.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from lab.estimation import ukf
+from lab.estimation.parameters import N_THETA, physical, scales_of, theta_of
+from lab.model.dynamics import pack_vehicle
+from lab.model.errors import ParameterError
+from lab.model.rotation import C_BI
+
+#: the sensor's channel groups, in the layout of lab.control.interface.Measurement
+OUTPUT_GROUPS = {
+    "position": (0, 1, 2),
+    "attitude": (3, 4, 5),
+    "velocity": (6, 7, 8),
+    "rates": (9, 10, 11),
+}
+
+
+class EstimatorError(ParameterError):
+    """Estimator settings that cannot work, or a filter that lost its covariance."""
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Settings of the unscented Kalman filter (docs/estimation.md §4 has the defaults'
+    reasons). Standard deviations are 1-sigma; a random walk's is per square root second.
+
+    Attributes:
+        rate: the filter's rate [Hz]: it runs on every sensor sample, so this must be the
+            sensor's rate (None: whatever the sensor's is).
+        outputs: the sensor's channel groups the filter uses (``position``, ``attitude``,
+            ``velocity``: inertial, ``rates``: body).
+        noise: the measurement noise of the four groups (m, rad, m/s, rad/s); None: the
+            sensor's data sheet (``VehicleModel.sensor_noise``).
+        prior_mass_rel: prior std of m, relative [-].
+        prior_r_off: prior std of each CG component [m].
+        prior_inertia_rel: prior std of the inertia about the CG, relative [-].
+        initial_position: prior std of an unmeasured position [m] (a measured channel
+            starts from the first sample, with the noise std).
+        initial_attitude: of an unmeasured attitude [rad].
+        initial_velocity: of an unmeasured velocity (about rest) [m/s].
+        initial_rate: of unmeasured body rates (about rest) [rad/s].
+        walk_position: random walk of the position [m/sqrt(s)] (kinematics are exact).
+        walk_attitude: of the Euler angles [rad/sqrt(s)].
+        walk_velocity: of v_B: unmodelled accelerations [m/s/sqrt(s)].
+        walk_rate: of omega_B: unmodelled angular accelerations [rad/s/sqrt(s)].
+        walk_mass_rel: of m, relative [1/sqrt(s)]: how fast a payload may change it.
+        walk_r_off: of each CG component [m/sqrt(s)].
+        walk_inertia_rel: of the inertia about the CG, relative [1/sqrt(s)].
+        drag_B: the filter's model of the linear drag on v_B [N/(m/s)] (default none,
+            like the controllers' model).
+        alpha: spread of the sigma points (scaled unscented transform) [-].
+        beta: prior-knowledge weight of the distribution (2 for a Gaussian) [-].
+        kappa: secondary scaling [-].
+        substeps: Runge-Kutta steps per sample period in the prediction.
+    """
+
+    rate: float | None = None
+    outputs: tuple[str, ...] = ("position", "attitude", "velocity", "rates")
+    noise: tuple[float, float, float, float] | None = None
+    prior_mass_rel: float = 0.2
+    prior_r_off: float = 0.02
+    prior_inertia_rel: float = 0.3
+    initial_position: float = 1.0
+    initial_attitude: float = 0.1
+    initial_velocity: float = 0.5
+    initial_rate: float = 0.5
+    walk_position: float = 1e-4
+    walk_attitude: float = 1e-4
+    walk_velocity: float = 0.003
+    walk_rate: float = 0.003
+    walk_mass_rel: float = 0.05
+    walk_r_off: float = 0.01
+    walk_inertia_rel: float = 0.005
+    drag_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    alpha: float = 1.0
+    beta: float = 2.0
+    kappa: float = 0.0
+    substeps: int = 1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "outputs", tuple(self.outputs))
+        object.__setattr__(self, "drag_B", tuple(_finite("drag_B", v) for v in self.drag_B))
+        if self.noise is not None:
+            noise = tuple(self.noise)
+            if len(noise) != 4:
+                raise EstimatorError(
+                    "estimator.noise", self.noise, "four standard deviations: position [m], "
+                    "attitude [rad], velocity [m/s], rates [rad/s]",
+                )  # fmt: skip
+            for group, v in zip(OUTPUT_GROUPS, noise, strict=True):
+                _positive(f"noise ({group})", v, "a measurement covariance must be > 0")
+            object.__setattr__(self, "noise", noise)
+        if self.rate is not None:
+            _positive("rate", self.rate, "the sensor's sample rate in Hz")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name.startswith(("prior_", "initial_")):
+                _positive(f.name, v, "a standard deviation (a covariance must be positive)")
+            elif f.name.startswith("walk_") and _finite(f.name, v) < 0:
+                raise EstimatorError(
+                    f"estimator.{f.name}", v, "a random walk's standard deviation must be >= 0"
+                )
+        if not self.outputs or any(o not in OUTPUT_GROUPS for o in self.outputs):
+            raise EstimatorError(
+                "estimator.outputs", list(self.outputs), f"choose from {list(OUTPUT_GROUPS)}"
+            )
+        if len(set(self.outputs)) != len(self.outputs):
+            raise EstimatorError("estimator.outputs", list(self.outputs), "a group twice")
+        if any(v < 0 for v in self.drag_B) or len(self.drag_B) != 3:
+            raise EstimatorError("estimator.drag_B", list(self.drag_B), "three numbers >= 0")
+        _positive("alpha", self.alpha, "the sigma points' spread")
+        lam = self.alpha**2 * (ukf.N_Z + _finite("kappa", self.kappa)) - ukf.N_Z
+        if ukf.N_Z + lam <= 0:
+            raise EstimatorError(
+                "estimator.kappa", self.kappa, f"alpha^2 (n + kappa) must be > 0 (n = {ukf.N_Z})"
+            )
+        _finite("beta", self.beta)
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int):
+            raise EstimatorError("estimator.substeps", self.substeps, "a whole number >= 1")
+        if self.substeps < 1:
+            raise EstimatorError("estimator.substeps", self.substeps, "a whole number >= 1")
+
+    @property
+    def channels(self) -> np.ndarray:
+        """The measurement channels used (indices into the 12-sample)."""
+        return np.array(sorted(i for o in self.outputs for i in OUTPUT_GROUPS[o]), dtype=np.int64)
+
+
+def _finite(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise EstimatorError(f"estimator.{name}", value, "must be a finite number")
+    return float(value)
+
+
+def _positive(name: str, value: object, what: str) -> None:
+    if _finite(name, value) <= 0:
+        raise EstimatorError(f"estimator.{name}", value, f"must be > 0: {what}")
+
+
+@dataclass(frozen=True)
+class MassEstimate:
+    """The estimate at one time, each value with its standard deviation (linearised).
+
+    Attributes:
+        t: time of the last sample used [s].
+        m: mass [kg]; r_off: CG offset from O_B, body frame [m] (3).
+        J: inertia about O_B [kg m^2] (3, 3); J_cg: about the CG (3, 3).
+        principal: principal moments about the CG, ascending [kg m^2] (3).
+        m_std, r_off_std, J_std, J_cg_std, principal_std: their standard deviations.
+        state: the 12 states of eq. 4.39; state_std their standard deviations.
+    """
+
+    t: float
+    m: float
+    r_off: np.ndarray
+    J: np.ndarray
+    J_cg: np.ndarray
+    principal: np.ndarray
+    m_std: float
+    r_off_std: np.ndarray
+    J_std: np.ndarray
+    J_cg_std: np.ndarray
+    principal_std: np.ndarray
+    state: np.ndarray
+    state_std: np.ndarray
+
+
+def physical_with_std(
+    theta: np.ndarray, P_theta: np.ndarray, scales: np.ndarray
+) -> dict[str, np.ndarray]:
+    """:func:`~lab.estimation.parameters.physical` of ``theta`` (..., 10) and, under the key
+    ``NAME_std``, each value's standard deviation from the covariance ``P_theta``
+    (..., 10, 10), by the first-order propagation through the map (central differences)."""
+    th = np.asarray(theta, dtype=float)
+    centre = physical(th, scales)
+    keys = ("m", "r_off", "J", "J_cg", "principal")
+    flat = np.concatenate([np.reshape(centre[k], (*th.shape[:-1], -1)) for k in keys], axis=-1)
+    jac = np.zeros((*flat.shape, N_THETA))
+    h = 1e-6
+    for i in range(N_THETA):
+        d = np.zeros(N_THETA)
+        d[i] = h
+        hi, lo = physical(th + d, scales), physical(th - d, scales)
+        diff = [np.reshape(hi[k] - lo[k], (*th.shape[:-1], -1)) for k in keys]
+        jac[..., i] = np.concatenate(diff, axis=-1) / (2 * h)
+    var = np.einsum("...ai,...ij,...aj->...a", jac, P_theta, jac)
+    std = np.sqrt(np.maximum(var, 0.0))
+    out = dict(centre)
+    start = 0
+    for k in keys:
+        shape = np.shape(centre[k])
+        size = int(np.prod(shape[th.ndim - 1 :]))
+        out[f"{k}_std"] = std[..., start : start + size].reshape(shape)
+        start += size
+    return out
+
+
+class MassEstimator:
+    """The state and the ten mass properties from sensor samples and commanded forces.
+
+    Use it as a flight's observer (``Flight(scenario, observer=MassEstimator())``) or from
+    a controller's ``observe``: :meth:`reset` with the controllers' model (its mass
+    properties are the prior), then :meth:`observe` with each batch of samples.
+
+    Args:
+        settings: the filter's settings (default :class:`EstimatorSettings`).
+        keep_history: keep the estimate after every sample (:meth:`history`); off for
+            long live flights.
+    """
+
+    def __init__(self, settings: EstimatorSettings | None = None, keep_history: bool = True):
+        self.settings = settings if settings is not None else EstimatorSettings()
+        self.keep_history = keep_history
+        self.model: Any = None
+        self.z = np.zeros(ukf.N_Z)
+        self.P = np.eye(ukf.N_Z)
+        self.t = math.nan
+        self._hist: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    # ------------------------------------------------------------------ setup
+    def reset(self, model: Any) -> None:
+        """Start again from the prior: ``model`` is the controllers'
+        :class:`~lab.control.interface.VehicleModel` (nominal mass properties, rotor
+        geometry, gravity, the sensor's rate and noise).
+
+        Raises:
+            EstimatorError: a rate the sensor does not have.
+        """
+        s = self.settings
+        if s.rate is not None and abs(s.rate - model.sensor_rate) > 1e-9 * model.sensor_rate:
+            raise EstimatorError(
+                "estimator.rate", s.rate, f"the sensor samples at {model.sensor_rate:g} Hz, and "
+                "the filter runs on every sample: give that rate or leave it out",
+            )  # fmt: skip
+        self.model = model
+        self.scales = scales_of(model.mass, model.arm_length)
+        self.template = pack_vehicle(
+            model.mass, model.arm_length, model.gamma, np.array(s.drag_B),
+            model.F_min, model.F_max, 0.0, model.gravity,
+        )  # fmt: skip
+        self.work = ukf.new_work(self.template)
+        self.channels = s.channels
+        noise = np.asarray(model.sensor_noise, dtype=float)
+        if s.noise is not None:
+            noise = np.repeat(np.asarray(s.noise, dtype=float), 3)
+        if np.any(noise[self.channels] <= 0):
+            raise EstimatorError(
+                "estimator.noise", noise.tolist(), "the sensor is noise-free: give the filter "
+                "a measurement noise > 0 (estimator.noise)",
+            )  # fmt: skip
+        self.noise = noise
+        self.r = noise[self.channels] ** 2
+        walk_theta = np.array(
+            [s.walk_mass_rel, *(3 * [s.walk_r_off / model.arm_length])]
+            + 6 * [0.5 * s.walk_inertia_rel]
+        )
+        walk_x = np.repeat([s.walk_position, s.walk_attitude, s.walk_velocity, s.walk_rate], 3)
+        wm, wc, spread = ukf.weights(ukf.N_Z, s.alpha, s.beta, s.kappa)
+        self.config = ukf.UKFConfig(
+            s.substeps, self.channels, self.r, np.concatenate([walk_theta, walk_x]) ** 2,
+            self.scales, wm, wc, spread,
+        )  # fmt: skip
+        self.t = math.nan
+        self._hist = []
+
+    def _start(self, t: float, y: np.ndarray) -> None:
+        """The prior at the first sample: the model's mass properties, and the states from
+        the sample where it measures them (else at rest, level, at the origin)."""
+        s = self.settings
+        model = self.model
+        x = np.zeros(12)
+        std = np.repeat([s.initial_position, s.initial_attitude, s.initial_velocity,
+                         s.initial_rate], 3)  # fmt: skip
+        measured = np.zeros(12, dtype=bool)
+        measured[self.channels] = True
+        x[measured] = y[measured]
+        std[measured] = self.noise[measured]
+        if measured[6:9].all():  # inertial velocity -> body components
+            x[6:9] = C_BI(x[3], x[4], x[5]) @ y[6:9]
+        theta = theta_of(model.mass, self.scales)
+        prior = np.array(
+            [s.prior_mass_rel, *(3 * [s.prior_r_off / model.arm_length])]
+            + 6 * [0.5 * s.prior_inertia_rel]
+        )
+        self.z = np.concatenate([theta, x])
+        self.P = np.diag(np.concatenate([prior, std]) ** 2)
+        self.t = t
+        self._record(np.array([t]), self.z[None], self.P[None])
+
+    # ------------------------------------------------------------------ running
+    def observe(self, samples: Any) -> None:
+        """Run the filter on each sample of ``samples``
+        (:class:`~lab.control.interface.SensorSamples`).
+
+        Raises:
+            EstimatorError: samples at another rate than the settings', or a covariance
+                that lost its positive definiteness (settings far from the flight).
+        """
+        if self.model is None:
+            raise RuntimeError("MassEstimator: reset(model) before the first samples")
+        if len(samples) == 0:
+            return
+        if self.settings.rate is not None and abs(samples.rate - self.settings.rate) > 1e-9:
+            raise EstimatorError(
+                "estimator.rate", self.settings.rate, f"the sensor samples at {samples.rate:g} Hz"
+            )
+        t = np.asarray(samples.t, dtype=float)
+        y = np.asarray(samples.y, dtype=float)
+        F = np.ascontiguousarray(samples.forces, dtype=float)
+        if math.isnan(self.t):
+            self._start(float(t[0]), y[0])
+            t, y, F = t[1:], y[1:], F[1:]
+            if len(t) == 0:
+                return
+        dts = np.diff(np.concatenate([[self.t], t]))
+        z_out = np.zeros((len(t), ukf.N_Z))
+        P_out = np.zeros((len(t), ukf.N_Z, ukf.N_Z))
+        try:
+            ukf.run(self.z, self.P, np.ascontiguousarray(y), F, dts, self.config, self.work,
+                    z_out, P_out)  # fmt: skip
+        except np.linalg.LinAlgError:
+            raise EstimatorError(
+                "estimator", f"t = {t[0]:.3f} s", "the filter's covariance stopped being "
+                "positive definite: its noise settings are far from this flight",
+            ) from None  # fmt: skip
+        self.t = float(t[-1])
+        self._record(t, z_out, P_out)
+
+    def _record(self, t: np.ndarray, z: np.ndarray, P: np.ndarray) -> None:
+        if self.keep_history:
+            self._hist.append((t.copy(), z.copy(), P.copy()))
+
+    # ------------------------------------------------------------------ results
+    @property
+    def ready(self) -> bool:
+        """Whether the filter has seen a sample."""
+        return not math.isnan(self.t)
+
+    def estimate(self) -> MassEstimate:
+        """The estimate now (the prior before the first sample)."""
+        if self.model is None:
+            raise RuntimeError("MassEstimator: reset(model) first")
+        z, P = self.z, self.P
+        if not self.ready:
+            theta = theta_of(self.model.mass, self.scales)
+            z = np.concatenate([theta, np.zeros(12)])
+        p = physical_with_std(z[:N_THETA], P[:N_THETA, :N_THETA], self.scales)
+        return MassEstimate(
+            t=self.t, m=float(p["m"]), r_off=p["r_off"], J=p["J"], J_cg=p["J_cg"],
+            principal=p["principal"], m_std=float(p["m_std"]), r_off_std=p["r_off_std"],
+            J_std=p["J_std"], J_cg_std=p["J_cg_std"], principal_std=p["principal_std"],
+            state=z[ukf.I_X :].copy(), state_std=np.sqrt(np.diag(P)[ukf.I_X :]),
+        )  # fmt: skip
+
+    def history(self) -> EstimateHistory:
+        """Every estimate since the reset (needs ``keep_history``)."""
+        if not self._hist:
+            raise RuntimeError("MassEstimator: no history (no samples, or keep_history off)")
+        t, z, P = (np.concatenate(a) for a in zip(*self._hist, strict=True))
+        return EstimateHistory(t, z, P, self.scales)
+
+
+@dataclass(frozen=True, eq=False)
+class EstimateHistory:
+    """The filter's estimates over a flight.
+
+    Attributes:
+        t: sample times [s] (n,).
+        z: the filter's state after each sample: theta (10), then the 12 states (n, 22).
+        P: its covariance (n, 22, 22).
+        scales: the parametrisation's scales [m_0, l, J_0].
+    """
+
+    t: np.ndarray
+    z: np.ndarray
+    P: np.ndarray
+    scales: np.ndarray
+
+    def physical(self, every: int = 1) -> dict[str, np.ndarray]:
+        """m, r_off, J, J_cg, principal and their ``_std`` over time (every ``every``-th
+        sample), with ``t``."""
+        sel = slice(None, None, every)
+        out = physical_with_std(self.z[sel, :N_THETA], self.P[sel, :N_THETA, :N_THETA], self.scales)
+        out["t"] = self.t[sel]
+        return out
+
+    def at(self, t: float) -> int:
+        """The index of the last sample at or before ``t`` [s]."""
+        return max(int(np.searchsorted(self.t, t, side="right")) - 1, 0)
