@@ -14,6 +14,7 @@ docs/estimation.md is the design.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -281,6 +282,8 @@ class MassEstimator:
         )  # fmt: skip
         self.t = math.nan
         self._hist = []
+        #: wall time spent in the filter since the reset [s]
+        self.wall = 0.0
 
     def _start(self, t: float, y: np.ndarray) -> None:
         """The prior at the first sample: the model's mass properties, and the states from
@@ -303,6 +306,8 @@ class MassEstimator:
         )
         self.z = np.concatenate([theta, x])
         self.P = np.diag(np.concatenate([prior, std]) ** 2)
+        #: the covariance at the first sample, and its time [s]
+        self.P_prior, self.t0 = self.P.copy(), t
         self.t = t
         self._record(np.array([t]), self.z[None], self.P[None])
 
@@ -334,6 +339,7 @@ class MassEstimator:
         dts = np.diff(np.concatenate([[self.t], t]))
         z_out = np.zeros((len(t), ukf.N_Z))
         P_out = np.zeros((len(t), ukf.N_Z, ukf.N_Z))
+        start = time.perf_counter()
         try:
             ukf.run(self.z, self.P, np.ascontiguousarray(y), F, dts, self.config, self.work,
                     z_out, P_out)  # fmt: skip
@@ -342,6 +348,7 @@ class MassEstimator:
                 "estimator", f"t = {t[0]:.3f} s", "the filter's covariance stopped being "
                 "positive definite: its noise settings are far from this flight",
             ) from None  # fmt: skip
+        self.wall += time.perf_counter() - start
         self.t = float(t[-1])
         self._record(t, z_out, P_out)
 
@@ -370,6 +377,24 @@ class MassEstimator:
             J_std=p["J_std"], J_cg_std=p["J_cg_std"], principal_std=p["principal_std"],
             state=z[ukf.I_X :].copy(), state_std=np.sqrt(np.diag(P)[ukf.I_X :]),
         )  # fmt: skip
+
+    def mass_and_cg(self) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """(m [kg], its std, r_off [m], its std) now, cheaply (for a controller's step);
+        the prior before the first sample."""
+        if self.model is None:
+            raise RuntimeError("MassEstimator: reset(model) first")
+        if not self.ready:
+            m = self.model.mass
+            return (
+                float(m.m),
+                float(m.m * self.settings.prior_mass_rel),
+                m.r_off.copy(),
+                (np.full(3, self.settings.prior_r_off)),
+            )
+        m0, l, _ = self.scales
+        var = np.diag(self.P)
+        m = float(m0 * np.exp(self.z[0]))
+        return m, m * float(np.sqrt(var[0])), l * self.z[1:4], l * np.sqrt(var[1:4])
 
     def history(self) -> EstimateHistory:
         """Every estimate since the reset (needs ``keep_history``)."""

@@ -47,6 +47,11 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
     ),
     "tuning-contour": ("beyond", "grid", "quick_duration", "scenario", "window"),
     "adaptation-law": ("controller", "quick_duration", "scenario", "stress_offset", "window"),
+    "estimate-or-adapt": (
+        "check_after", "excitation", "inertia_at", "quick_duration", "scenario",
+        "unmodelled_events", "unobservable_order", "unobservable_outputs",
+        "unobservable_scheme", "variants", "window",
+    ),
     "tuning-guideline": (
         "L", "condition_points", "condition_range", "cutoffs", "designs", "onset_cutoffs",
         "onset_ripple", "quick_condition_points", "quick_duration", "quick_onset_cutoffs",

@@ -14,6 +14,8 @@ COLORS = {
     "l1_attitude": "#e0a800",
     "baseline": "#2a9d3a",
     "reference": "#d62828",
+    "parametric": "#f3722c",
+    "truth": "#222222",
     "pd_ilc": "#2a9d3a",
     "l1_ilc": "#7b2cbf",
 }
@@ -24,6 +26,8 @@ LABELS = {
     "l1_attitude": "attitude-based L1",
     "baseline": "baseline nonlinear",
     "reference": "reference",
+    "parametric": "parametric (estimated m, CG)",
+    "truth": "truth",
     "pd_ilc": "PD-ILC",
     "l1_ilc": "L1-ILC",
 }

@@ -241,3 +241,40 @@ class Settled(Reference):
         if self.hover is not None:
             d["hover"] = list(map(float, self.hover))
         return d | {"base": self.base.describe()}
+
+
+@dataclass(frozen=True)
+class HeadingSteps(Reference):
+    """``base``'s position and velocity with a heading that steps: ``headings[i]`` [rad]
+    from ``times[i]`` [s] on (``base``'s own heading before the first).
+
+    A yaw manoeuvre on any reference (the estimation lesson's excitation: the yaw loop's
+    torques are what reveal J_zz).
+    """
+
+    base: Reference = field(default_factory=Hold)
+    times: Sequence[float] = ()
+    headings: Sequence[float] = ()
+
+    def __post_init__(self) -> None:
+        if len(self.times) != len(self.headings):
+            raise ParameterError("reference.headings", list(self.headings), "one heading per time")
+        values = [*self.times, *self.headings]
+        if not all(isinstance(v, int | float) and np.isfinite(v) for v in values):
+            raise ParameterError("reference.headings", values, "finite times [s] and angles [rad]")
+        if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
+            raise ParameterError("reference.times", list(self.times), "must increase")
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        out = self.base.sample(t)
+        for t_i, psi in zip(self.times, self.headings, strict=True):
+            out[np.asarray(t) >= t_i, 6] = psi
+        return out
+
+    def describe(self) -> dict[str, object]:
+        return {
+            "type": "heading_steps",
+            "times": list(map(float, self.times)),
+            "headings": list(map(float, self.headings)),
+            "base": self.base.describe(),
+        }

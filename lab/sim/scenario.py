@@ -16,9 +16,11 @@ from lab.control.architectures import L1Config
 from lab.control.baseline import BaselineParams
 from lab.control.interface import Controller
 from lab.control.onboard import OnboardParams
+from lab.control.parametric import Parametric, ParametricParams
 from lab.control.params import kernel_view, to_kernel
 from lab.control.plugins import is_spec, load_controller
 from lab.control.stacks import BUILTIN, builtin_controller
+from lab.estimation.estimator import EstimatorSettings
 from lab.model.airframe import Airframe, linear_drag, load_airframe
 from lab.model.dynamics import G_EARTH
 from lab.model.errors import ParameterError
@@ -33,7 +35,7 @@ from lab.sim.sensors import SensorParams
 MAX_DURATION = 3600.0
 
 #: the controllers a scenario can name (besides a file: "FILE.py:ClassName")
-CONTROLLERS = (*BUILTIN, "motors")
+CONTROLLERS = (*BUILTIN, "parametric", "motors")
 
 
 @dataclass(frozen=True)
@@ -150,6 +152,7 @@ class Scenario:
         baseline: baseline-controller gains.
         l1: L1 architecture tuning; default: the thesis's tuned values of the architecture
             the controller names.
+        estimator: the settings of the ``"parametric"`` controller's filter.
         fixed_forces: rotor forces for the ``"motors"`` stack [N].
         initial: initial truth state.
         volume: flight volume and divergence limits.
@@ -172,6 +175,7 @@ class Scenario:
     onboard: OnboardParams = field(default_factory=OnboardParams)
     baseline: BaselineParams = field(default_factory=BaselineParams)
     l1: L1Config | None = None
+    estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     fixed_forces: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     initial: InitialState = field(default_factory=InitialState)
     volume: FlightVolume = field(default_factory=FlightVolume)
@@ -258,6 +262,9 @@ class Scenario:
             return None
         if is_spec(self.controller):
             return load_controller(self.controller)()
+        if self.controller == "parametric":
+            params = ParametricParams(self.baseline, self.estimator)
+            return Parametric(params, self.rates.outer)
         l1 = self.l1_config() if self.controller.startswith("l1_") else None
         return builtin_controller(self.controller, self.baseline, l1, self.rates.outer)
 

@@ -22,6 +22,7 @@ from lab.control.architectures import THESIS_K, L1Config, default_axes
 from lab.control.baseline import BaselineParams
 from lab.control.onboard import OnboardParams
 from lab.control.plugins import absolute_spec, is_spec, load_controller
+from lab.estimation.estimator import EstimatorSettings
 from lab.model.airframe import Airframe, linear_drag, load_airframe
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
@@ -59,7 +60,7 @@ _MISSING = object()
 _TOP = {
     "name", "description", "controller", "duration", "seed", "gravity", "fixed_forces",
     "vehicle", "model", "reference", "events", "rates", "sensor", "initial", "volume",
-    "onboard", "baseline", "l1",
+    "onboard", "baseline", "l1", "estimator",
 }  # fmt: skip
 _L1 = {
     "omega_c", "m", "Gamma", "sigma_max", "epsilon", "law", "filter_order", "K",
@@ -366,6 +367,28 @@ def _l1_section(r: _Reader, data: dict[str, Any], controller: str) -> L1Config |
         raise r.error(exc.name, exc.value, exc.reason) from None
 
 
+def _estimator_section(r: _Reader, data: dict[str, Any]) -> EstimatorSettings:
+    """The ``[estimator]`` table: the settings of the parametric controller's filter."""
+    table = r.section(data, "estimator")
+    r.check_keys(table, set(EstimatorSettings.__dataclass_fields__), "estimator")
+    kwargs: dict[str, Any] = {}
+    for key, value in table.items():
+        if key == "outputs":
+            if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+                raise r.error("estimator.outputs", value, "a list of channel groups")
+            kwargs[key] = tuple(value)
+        elif key in ("noise", "drag_B"):
+            kwargs[key] = r.vector(table, key, "estimator", 4 if key == "noise" else 3)
+        elif key == "substeps":
+            kwargs[key] = value
+        else:
+            kwargs[key] = r.number(table, key, "estimator")
+    try:
+        return EstimatorSettings(**kwargs)
+    except ParameterError as exc:
+        raise r.error(exc.name, exc.value, exc.reason) from None
+
+
 def scenario_from_text(text: str, path: str = "<scenario>") -> Scenario:
     """Parse a scenario from TOML text (``path`` is used in messages)."""
     try:
@@ -463,6 +486,7 @@ def scenario_from_data(
         "baseline": r.dataclass_section(data, "baseline", BaselineParams),
         "initial": initial,
         "l1": _l1_section(r, data, controller),
+        "estimator": _estimator_section(r, data),
     }
     if "fixed_forces" in data:
         kwargs["fixed_forces"] = r.vector(data, "fixed_forces", "", 4)
