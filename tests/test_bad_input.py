@@ -16,6 +16,7 @@ import pytest
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
+from lab.estimation.estimator import EstimatorSettings, MassEstimator
 from lab.lessons.experiments.ilc import protocol as ilc_protocol
 from lab.lessons.lesson_file import load_lesson, parse_lesson
 from lab.lessons.template import fill as fill_template
@@ -25,6 +26,7 @@ from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.sim.events import Push
+from lab.sim.flight import Flight
 from lab.sim.reference import Steps, Waypoints
 from lab.sim.scenario import Rates, Scenario
 from lab.sim.scenario_file import load_scenario, scenario_from_text
@@ -377,6 +379,40 @@ CASES = {
         lambda: scenario_from_text('duration = 5\ncontroller = "gone.py:PD"\n', "f.toml"),
         "f.toml, line 2",
         "gone.py: file: no such file",
+    ),
+    "estimator-covariance-not-positive": (
+        lambda: EstimatorSettings(prior_mass_rel=0.0),
+        "estimator.prior_mass_rel",
+        "a covariance must be positive",
+    ),
+    "estimator-noise-not-positive": (
+        lambda: EstimatorSettings(noise=(5e-4, -2e-3, 5e-3, 5e-3)),
+        "estimator.noise (attitude)",
+        "a measurement covariance must be > 0",
+    ),
+    "estimator-walk-negative": (
+        lambda: EstimatorSettings(walk_mass_rel=-0.01),
+        "estimator.walk_mass_rel",
+        "must be >= 0",
+    ),
+    "estimator-outputs-unknown": (
+        lambda: EstimatorSettings(outputs=("attitude", "gyros")),
+        "estimator.outputs",
+        "choose from",
+    ),
+    "estimator-rate-not-the-sensors": (
+        lambda: Flight(Scenario(duration=1.0), observer=MassEstimator(EstimatorSettings(rate=100))),
+        "estimator.rate",
+        "the sensor samples at 200 Hz",
+    ),
+    "estimator-rate-in-scenario-file": (
+        lambda: Flight(
+            scenario_from_text(
+                'duration = 1\ncontroller = "parametric"\n[estimator]\nrate = 70\n', "f.toml"
+            )
+        ),
+        "estimator.rate",
+        "the sensor samples at 200 Hz",
     ),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),

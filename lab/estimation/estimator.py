@@ -306,8 +306,8 @@ class MassEstimator:
         )
         self.z = np.concatenate([theta, x])
         self.P = np.diag(np.concatenate([prior, std]) ** 2)
-        #: the covariance at the first sample, and its time [s]
-        self.P_prior, self.t0 = self.P.copy(), t
+        #: the estimate and the covariance at the first sample, and its time [s]
+        self.z_prior, self.P_prior, self.t0 = self.z.copy(), self.P.copy(), t
         self.t = t
         self._record(np.array([t]), self.z[None], self.P[None])
 

@@ -63,7 +63,7 @@ from lab.analysis.observability import (
 )
 from lab.control.parametric import Parametric, ParametricParams
 from lab.estimation.estimator import EstimateHistory, MassEstimator
-from lab.estimation.parameters import N_THETA, augmented_parameters, mass_of
+from lab.estimation.parameters import J_ENTRIES, N_THETA, augmented_parameters
 from lab.lessons.experiments.common import lesson_scenario, plot_positions, window
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
@@ -180,9 +180,9 @@ def subspace_comparison(
     rot = sc.airframe.rotor
     theta = est.z[:N_THETA]
 
-    def null_space(mass: MassProperties) -> tuple[np.ndarray, Any]:
+    def null_space(params: np.ndarray) -> tuple[np.ndarray, Any]:
         report = observability_report(
-            hover_state(0.0), mass, rot.arm_length, rot.gamma,
+            np.concatenate([hover_state(0.0), params]), None, rot.arm_length, rot.gamma,
             outputs=outputs, order=order, scheme=scheme, gravity=sc.gravity,
         )  # fmt: skip
         null = np.zeros((22, len(report.unobservable)))
@@ -191,8 +191,11 @@ def subspace_comparison(
                 null[AUGMENTED_NAMES.index(n), j] = v
         return (scipy.linalg.orth(null[12:]) if null.size else np.zeros((10, 0))), report
 
-    N, report = null_space(mass_of(theta, est.scales))
-    N_truth, _ = null_space(truth_at(sc, est.t))
+    truth = truth_at(sc, est.t)
+    N, report = null_space(augmented_parameters(theta, est.scales))
+    N_truth, _ = null_space(
+        np.array([truth.m, *truth.r_off, *(truth.J[i, j] for i, j in J_ENTRIES)])
+    )
     k = N.shape[1]
     x_aug = np.concatenate([hover_state(0.0), augmented_parameters(theta, est.scales)])
     scale = column_scales(x_aug, rot.arm_length)[12:]
@@ -219,12 +222,17 @@ def subspace_comparison(
         return np.degrees(scipy.linalg.subspace_angles(U, M)) if k and M.shape[1] else np.zeros(0)
 
     at_estimate, at_truth = angles(N), angles(N_truth)
+    # how far the estimate moved from the prior, in prior sigmas, and along the null space
+    moved = np.linalg.solve(L, A @ (theta - est.z_prior[:N_THETA]))
+    Q = scipy.linalg.orth(np.linalg.solve(L, N)) if k else np.zeros((10, 0))
     return {
         "rank": report.rank,
         "null_parameter_dim": k,
         "subspace_angle_deg": float(np.max(at_estimate)) if k else 0.0,
         "angles_deg": at_estimate.tolist(),
         "subspace_angle_truth_deg": float(np.max(at_truth)) if at_truth.size else 0.0,
+        "shift_sigma": float(np.linalg.norm(moved)),
+        "null_shift_sigma": float(np.linalg.norm(Q.T @ moved)),
         "uncertainty_ratio": [float(v) for v in lam[desc[: k + 1]]],
         "uncertainty_ratio_all": [float(v) for v in lam[desc]],
         "directions": [str(d) for d in report.unobservable],
@@ -313,7 +321,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     t_event = min((e.t for e in first.events), default=0.0)
     t_check = min(t_event + float(lesson.settings.get("check_after", 10.0)), first.duration)
     t_J = min(float(lesson.settings.get("inertia_at", first.duration)), first.duration)
-    fly(dataclasses.replace(first, controller="parametric", duration=0.05))  # load compiled code
+    fly(dataclasses.replace(first, controller="parametric", duration=0.05, events=()))  # warm up
     clamp: dict[str, Result] = {}
     unmod: dict[str, Result] = {}
     filters: dict[str, Any] = {}
