@@ -16,6 +16,7 @@ from typing import Protocol
 import numpy as np
 import viser
 
+from lab.app.estimates import EstimatesPanel
 from lab.app.references import REFERENCE_KINDS
 from lab.app.session import LIVE_CONTROLLERS, SPEEDS, FlightSession, Snapshot
 from lab.app.vehicle import (
@@ -221,6 +222,7 @@ class VehicleTab:
             self.attach = gui.add_button("Attach payload", icon=viser.Icon.PLUS)
             self.attached = gui.add_dropdown("attached payloads", ("(none)",))
             self.detach = gui.add_button("Detach", icon=viser.Icon.MINUS)
+        self.estimates = EstimatesPanel(gui, actions.run)
         with gui.add_folder("Response to commands (estimates)", expand_by_default=False):
             self.response = {
                 key: gui.add_slider(label, lo, hi, step, getattr(OnboardParams(), key), hint=hint)

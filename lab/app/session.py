@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lab.app.estimates import LiveEstimates
 from lab.app.history import History
 from lab.app.lesson_flights import (
     compare_scenarios,
@@ -171,6 +172,7 @@ class Snapshot:
         status: the status line (Markdown).
         playing: whether time runs.
         lesson_progress: 0..1 through a compare-lesson, or None.
+        estimate: the estimator's mass properties now (None: off; lab.app.estimates).
     """
 
     t: float
@@ -186,6 +188,7 @@ class Snapshot:
     status: str
     playing: bool
     lesson_progress: float | None = None
+    estimate: object = None
 
 
 class FlightSession:
@@ -222,6 +225,7 @@ class FlightSession:
         self.replay_index = 0
         self._replay_t = 0.0
         self.flight = Flight(self._free(), keep_logs=False)
+        self.estimates = LiveEstimates()  # the estimator beside the flight, when on
         self.history = History(len(COLUMNS), HISTORY_CAPACITY)
         self.ghost_trails: dict[str, History] = {}
         #: bumped when what is drawn changes (truth, payloads, controller, ghosts)
@@ -367,6 +371,7 @@ class FlightSession:
         if self.pendulum is not None:
             flight.hang(self.pendulum, check_hover=False)
         self.flight = flight
+        self.estimates.follow(flight)
         self.ghosts = {}
         self._debt = 0.0
         self._stopped_since = None
@@ -482,6 +487,12 @@ class FlightSession:
                 if n in known and (pend is None or n != pend.name)
             )
 
+    def set_estimating(self, on: bool, source: object = None) -> None:
+        """Run the estimator of the mass properties beside the flight (from now), or not."""
+        with self.lock:
+            self.estimates.set_on(self.flight, on)
+            self._changed(source)
+
     # ------------------------------------------------------------------ control
     def set_controller(self, controller: str, source: object = None) -> None:
         """Switch the vehicle's controller now (it starts from a clean state)."""
@@ -575,6 +586,7 @@ class FlightSession:
             main = main_variant(variants)
             self.lesson = LessonRun(lesson, quick, flights, main)
             self.flight = flights[main]
+            self.estimates.follow(self.flight)
             self.ghosts = {v: f for v, f in flights.items() if v != main}
             self.base = flights[main].scenario.truth
             self.onboard = flights[main].scenario.onboard
@@ -699,6 +711,7 @@ class FlightSession:
                 status=self.status_text(),
                 playing=self.playing,
                 lesson_progress=progress,
+                estimate=self.estimates.estimate(),
             )
 
     def plot_window(self, frame: int, points: int) -> tuple[np.ndarray, np.ndarray]:

@@ -30,6 +30,7 @@ import viser
 from lab.analysis.load_limits import LoadLimitMap, hover_feasibility
 from lab.app.analysis_panel import AnalysisPanel
 from lab.app.controls import FlyTab, VehicleTab
+from lab.app.estimates import EstimatedCG
 from lab.app.lessons import LessonTab
 from lab.app.overlays import VehicleOverlays
 from lab.app.panels import PLOT_POINTS, LivePlots
@@ -111,6 +112,7 @@ class ClientView:
         self.overlays = VehicleOverlays(
             client.scene, geometry, rot.F_min, rot.F_max, trail_points=TRAIL_POINTS
         )
+        self.estimated_cg = EstimatedCG(client.scene)
         gui = client.gui
         with client.atomic():
             main = gui.add_tab_group()
@@ -280,6 +282,8 @@ class ClientView:
             self.overlays.set_trails(s.trails(TRAIL_POINTS))
             self.fly.show(snap)
             self.lessons.show(snap, s)
+            self.vehicle.estimates.show(snap)
+            self.estimated_cg.set(snap.estimate)  # type: ignore[arg-type]
             self._follow(np.asarray(x[:3], dtype=float))
             if s.settings_epoch != self._epoch and s.settings_source is not self:
                 self.sync_settings()

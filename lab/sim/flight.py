@@ -211,6 +211,14 @@ class Flight:
         elif not hasattr(self, "ctrl_kernel") or self.ctrl_kernel.kind != K.KIND_EXTERNAL:
             self.ctrl_kernel = external_kernel()
 
+    def watch(self, observer: object | None) -> None:
+        """Let ``observer`` watch the flight from now on (None: nobody); it is reset with
+        the controllers' model and sees the samples from now on."""
+        if observer is not None:
+            observer.reset(self.vehicle_model)  # type: ignore[attr-defined]
+        self.observer = observer
+        self._delivered["observer"] = self._available()
+
     def _available(self) -> int:
         """The samples the off-board computer has now: up to the one the controller reads."""
         return max(int(self.state.clock.n_samples[0]) - self.latency_samples, 0)

@@ -458,3 +458,24 @@ def test_screenshot(browser: Browser, app: LabApp) -> None:
         colors = scene.getcolors(maxcolors=1 << 20)
     assert colors is not None and len(colors) > 50, "the 3D view looks blank"
     assert app.error is None
+
+
+def test_the_estimator_shows_its_bands_and_draws_its_cg(browser: Browser) -> None:
+    """The Vehicle tab's estimator: switched on from the browser, its table of estimates
+    with +-2 sigma beside the truth, and the estimated CG in the 3D view."""
+    page, s = browser.page, browser.session
+    ensure_playing(browser)
+    tab(page, "Vehicle")
+    expect(page.get_by_text("Estimated mass properties (UKF)").first).to_be_visible()  # open
+    page.get_by_label("estimate beside the flight", exact=True).click()
+    wait_until(lambda: s.estimates.on, 30, "the estimator to start")
+    expect(page.get_by_text(re.compile(r"estimated \(t = [\d.]+ s\)")).first).to_be_visible(
+        timeout=30_000
+    )
+    expect(page.get_by_text("m [kg]: 0.4").first).to_be_visible(timeout=30_000)
+    wait_until(
+        lambda: "/quad/cg_estimate" in scene_nodes(page), 30, "the estimated CG in the scene"
+    )
+    page.get_by_label("estimate beside the flight", exact=True).click()
+    wait_until(lambda: not s.estimates.on, 30, "the estimator to stop")
+    expect(page.get_by_text("estimator off").first).to_be_visible(timeout=30_000)
