@@ -15,6 +15,10 @@ scenario file. A controller is a built-in name ("baseline", "l1_velocity", ...),
 parameters). The result is a :class:`~lab.sim.result.Result`: its time series, its
 metrics (eqs. 7.7 and 7.9), its figures (:meth:`~lab.sim.result.Result.plot`) and exports
 (:meth:`~lab.sim.result.Result.to_pandas`, ``to_csv``, ``to_json``).
+
+To estimate the mass properties beside a flight: ``est = MassEstimator()``,
+``Flight(scenario, observer=est).advance()``, then ``est.estimate()`` and ``est.history()``
+(docs/estimation.md).
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ from lab.control.interface import (
 from lab.control.l1 import L1AxisParams
 from lab.control.onboard import OnboardParams
 from lab.control.plugins import absolute_spec, check_class, is_spec
+from lab.estimation.estimator import EstimatorSettings, MassEstimator
 from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
@@ -57,11 +62,13 @@ __all__ = [
     "Command",
     "Controller",
     "Detach",
+    "EstimatorSettings",
     "Flight",
     "Hang",
     "Hold",
     "L1AxisParams",
     "L1Config",
+    "MassEstimator",
     "MassProperties",
     "Measurement",
     "OnboardParams",

@@ -5,7 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lab.api import Command, Controller, Scenario, Signal, Steps, compare, fly
+from lab.api import (
+    Command,
+    Controller,
+    Flight,
+    MassEstimator,
+    Scenario,
+    Signal,
+    Steps,
+    compare,
+    fly,
+)
 from lab.control.plugins import ControllerError
 from lab.model.errors import ParameterError
 
@@ -56,3 +66,14 @@ def test_mistakes_are_named():
         fly(SHORT, controller=dict)
     with pytest.raises(ParameterError, match="signals"):
         fly(SHORT).signal("sigma_hat_x")
+
+
+def test_an_estimator_rides_beside_a_flight_without_changing_it():
+    est = MassEstimator()
+    flight = Flight(SHORT, observer=est)
+    flight.advance()
+    assert np.array_equal(flight.result().x, fly(SHORT).x)
+    assert len(est.history().t) == round(SHORT.duration * SHORT.sensor.rate)
+    true_m = SHORT.truth_phases()[0].mass.m
+    e = est.estimate()
+    assert abs(e.m - true_m) <= 3.0 * e.m_std < 0.05 * true_m
