@@ -12,6 +12,9 @@ Figures, each a median over repeats (machines are shared: the ratios are what co
 - ``plugin_realtime_factor``: the same flight with a controller written in plain Python
   (:class:`PDPosition`, what a student writes: numpy on the measurement, no numba), called
   at 70 Hz between the compiled stretches of plant, onboard loop and sensors;
+- ``parametric_realtime_factor``: the same flight flown by the parametric controller (its
+  unscented Kalman filter of the ten mass properties on every 200 Hz sample, docs/
+  estimation.md), and ``estimator_step_us``, the filter's cost per sample;
 - ``sweep_110_s``: the Fig. 7.10 sweep (110 flights of 20 s) on all local cores;
 - ``ilc_lesson_s``: the whole ILC lesson;
 - ``analysis_update_ms``: one recompute of the closed-loop L1 quantities with Bode data on
@@ -21,6 +24,7 @@ Figures, each a median over repeats (machines are shared: the ratios are what co
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -29,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from lab.control.interface import Command, Controller, Signal
+from lab.control.parametric import Parametric, ParametricParams
 from lab.sim.flight import simulate
 from lab.sim.reference import Steps
 from lab.sim.scenario import Scenario
@@ -98,6 +103,22 @@ def plugin_realtime_factor(repeats: int = 5) -> float:
     return sc.duration / _median_time(lambda: simulate(sc, controller=PDPosition()), repeats)
 
 
+def parametric_realtime_factor(repeats: int = 3) -> tuple[float, float]:
+    """Median simulated seconds per wall second of the benchmark flight flown by the
+    parametric controller, and its filter's median wall time per sample [us]."""
+    sc = benchmark_scenario("parametric")
+    simulate(dataclasses.replace(sc, duration=0.1))
+    samples = sc.duration * sc.sensor.rate
+    times, steps = [], []
+    for _ in range(repeats):
+        controller = Parametric(ParametricParams(sc.baseline, sc.estimator), sc.rates.outer)
+        t0 = time.perf_counter()
+        simulate(sc, controller=controller)
+        times.append(time.perf_counter() - t0)
+        steps.append(controller.estimator.wall / samples * 1e6)
+    return sc.duration / float(np.median(times)), float(np.median(steps))
+
+
 def _median_time(fn: Callable[[], Any], repeats: int) -> float:
     times = []
     for _ in range(repeats):
@@ -115,6 +136,8 @@ class BenchReport:
     realtime_factor_baseline: float
     plugin_realtime_factor: float
     rotorpy_realtime_factor: float | None
+    parametric_realtime_factor: float
+    estimator_step_us: float
     ratio_vs_rotorpy: float | None
     sweep_110_s: float | None
     ilc_lesson_s: float | None
@@ -209,6 +232,7 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
     rt = realtime_factor("l1_velocity", reps)
     rt_base = realtime_factor("baseline", reps)
     rt_plugin = plugin_realtime_factor(max(3, reps // 3))
+    rt_param, step_us = parametric_realtime_factor(1 if quick else 3)
     try:
         rp = rotorpy_realtime_factor(duration=5.0 if quick else 20.0, repeats=1 if quick else 3)
     except ImportError:
@@ -222,6 +246,8 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
         realtime_factor=rt,
         realtime_factor_baseline=rt_base,
         plugin_realtime_factor=rt_plugin,
+        parametric_realtime_factor=rt_param,
+        estimator_step_us=step_us,
         rotorpy_realtime_factor=rp,
         ratio_vs_rotorpy=None if rp is None else rt / rp,
         sweep_110_s=sweep,

@@ -260,6 +260,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             rep.plugin_realtime_factor,
             "x",
         ),
+        (
+            "parametric_realtime_factor",
+            "one flight, the parametric controller and its filter",
+            rep.parametric_realtime_factor,
+            "x",
+        ),
+        ("estimator_step_us", "the filter, per 200 Hz sample", rep.estimator_step_us, "us"),
         ("rotorpy_realtime_factor", "the same flight in rotorpy", rep.rotorpy_realtime_factor, "x"),
         ("ratio_vs_rotorpy", "lab / rotorpy", rep.ratio_vs_rotorpy, "x"),
         ("sweep_110_s", "Fig. 7.10 sweep, 110 flights of 20 s", rep.sweep_110_s, "s"),
