@@ -27,6 +27,8 @@ ESTIMATE_COLOR = (243, 114, 44)
 MOMENT_UNIT = 1e-3
 #: what the panel says while the estimator is off
 OFF = "estimator off: switch it on to estimate m, the CG and J from the flight"
+#: what it says between the switch and the first sample
+WAITING = "estimator on: waiting for the first sensor sample"
 
 
 class LiveEstimates:
@@ -99,9 +101,9 @@ class EstimatesPanel:
                 "estimate beside the flight", False,
                 hint="an unscented Kalman filter on the sensor samples and the rotor forces",
             )  # fmt: skip
-            self.table = gui.add_markdown(
-                estimate_markdown(None, MassProperties.from_cg_inertia(1))
-            )
+            self.table = gui.add_markdown(OFF)
+        #: the session's state the switch last followed
+        self.session_on = False
 
         @self.switch.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -110,13 +112,19 @@ class EstimatesPanel:
                 run(lambda s: s.set_estimating(on), "estimator")
 
     def show(self, snap: Any) -> None:
-        """The estimate of the snapshot beside its truth."""
-        text = estimate_markdown(snap.estimate, snap.truth)
+        """The estimate of the snapshot beside its truth; the switch follows the session
+        when the session's state changes (a presenter's flight, another browser's click),
+        never from a snapshot older than this browser's own click."""
+        if snap.estimating and snap.estimate is None:
+            text = WAITING
+        else:
+            text = estimate_markdown(snap.estimate, snap.truth)
         if self.table.content != text:
             self.table.content = text
-        on = snap.estimate is not None or self.switch.value
-        if self.switch.value != on:
-            self.switch.value = on
+        if snap.estimating != self.session_on:
+            self.session_on = snap.estimating
+            if self.switch.value != snap.estimating:
+                self.switch.value = snap.estimating
 
 
 class EstimatedCG:

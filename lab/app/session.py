@@ -172,7 +172,9 @@ class Snapshot:
         status: the status line (Markdown).
         playing: whether time runs.
         lesson_progress: 0..1 through a compare-lesson, or None.
-        estimate: the estimator's mass properties now (None: off; lab.app.estimates).
+        estimate: the estimator's mass properties now (None: off, or no sample yet;
+            lab.app.estimates).
+        estimating: whether the estimator runs beside the flight.
     """
 
     t: float
@@ -189,6 +191,7 @@ class Snapshot:
     playing: bool
     lesson_progress: float | None = None
     estimate: object = None
+    estimating: bool = False
 
 
 class FlightSession:
@@ -712,6 +715,7 @@ class FlightSession:
                 playing=self.playing,
                 lesson_progress=progress,
                 estimate=self.estimates.estimate(),
+                estimating=self.estimates.on,
             )
 
     def plot_window(self, frame: int, points: int) -> tuple[np.ndarray, np.ndarray]:

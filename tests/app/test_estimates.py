@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+from types import SimpleNamespace
+
 import numpy as np
 
-from lab.app.estimates import OFF, estimate_markdown
+from lab.app.estimates import OFF, WAITING, EstimatesPanel, estimate_markdown
 from lab.app.session import FlightSession
 
 
@@ -18,6 +22,7 @@ def test_the_estimator_follows_payloads_beside_any_controller() -> None:
     assert s.snapshot().estimate is None and s.flight.observer is None
     s.set_speed(4.0)
     s.set_estimating(True)
+    assert s.snapshot().estimating and s.snapshot().estimate is None  # no sample yet
     fly(s, 1.0)
     leg = s.airframe.leg("aft_right")
     s.attach("clamp", 0.063, leg)
@@ -37,4 +42,38 @@ def test_the_estimator_follows_payloads_beside_any_controller() -> None:
     assert s.flight.observer is s.estimates.estimator is not None
     s.set_estimating(False)
     assert s.snapshot().estimate is None and s.flight.observer is None
+    assert not s.snapshot().estimating
     assert estimate_markdown(None, truth) == OFF
+
+
+class FakeGui:
+    """The few GUI calls the panel makes, without a browser."""
+
+    def add_folder(self, label):
+        return contextlib.nullcontext()
+
+    def add_checkbox(self, label, initial, hint=""):
+        return SimpleNamespace(value=initial, on_update=lambda fn: fn)
+
+    def add_markdown(self, text):
+        return SimpleNamespace(content=text)
+
+
+def test_the_switch_keeps_a_click_against_an_older_snapshot_and_follows_the_session():
+    s = FlightSession()
+    panel = EstimatesPanel(FakeGui(), lambda action, what: action(s))
+    off = s.snapshot()
+    s.set_estimating(True)
+    panel.show(s.snapshot())  # the session turned it on (another browser, a presenter)
+    assert panel.switch.value is True and panel.table.content == WAITING
+    fly(s, 0.5)
+    on = s.snapshot()
+    panel.show(on)
+    assert on.estimate is not None and "+-2 sigma" in panel.table.content
+    panel.switch.value = False  # this browser's click, not yet applied to the session
+    panel.show(on)  # a snapshot from before it
+    assert panel.switch.value is False
+    panel.show(dataclasses.replace(on, estimating=False, estimate=None))
+    assert panel.switch.value is False and panel.table.content == OFF
+    panel.show(off)
+    assert panel.switch.value is False
