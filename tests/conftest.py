@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from lab.model.airframe import Airframe, load_airframe
+from lab.model.airframe import Airframe
+from lab.schema.airframe import load_airframe
 
 # property tests draw the same examples on every run, so CI cannot flake on a new draw
 settings.register_profile("lab", derandomize=True, deadline=None, print_blob=True)

@@ -146,6 +146,19 @@ class EstimatorSettings:
         return np.array(sorted(i for o in self.outputs for i in OUTPUT_GROUPS[o]), dtype=np.int64)
 
 
+def check_rate(rate: float | None, sensor_rate: float) -> None:
+    """Refuse a filter rate [Hz] that is not the sensor's (None: the sensor's).
+
+    Raises:
+        EstimatorError: naming ``estimator.rate`` and the sensor's rate.
+    """
+    if rate is not None and abs(rate - sensor_rate) > 1e-9 * sensor_rate:
+        raise EstimatorError(
+            "estimator.rate", rate, f"the sensor samples at {sensor_rate:g} Hz, and the filter "
+            "runs on every sample: give that rate or leave it out",
+        )  # fmt: skip
+
+
 def _finite(name: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise EstimatorError(f"estimator.{name}", value, "must be a finite number")
@@ -247,11 +260,7 @@ class MassEstimator:
             EstimatorError: a rate the sensor does not have.
         """
         s = self.settings
-        if s.rate is not None and abs(s.rate - model.sensor_rate) > 1e-9 * model.sensor_rate:
-            raise EstimatorError(
-                "estimator.rate", s.rate, f"the sensor samples at {model.sensor_rate:g} Hz, and "
-                "the filter runs on every sample: give that rate or leave it out",
-            )  # fmt: skip
+        check_rate(s.rate, model.sensor_rate)
         self.model = model
         self.scales = scales_of(model.mass, model.arm_length)
         self.template = pack_vehicle(

@@ -22,10 +22,10 @@ from lab.control.interface import SensorSamples
 from lab.estimation import ukf
 from lab.estimation.estimator import EstimatorSettings, MassEstimator
 from lab.estimation.parameters import mass_of, physical, theta_of
-from lab.model.airframe import load_airframe
 from lab.model.dynamics import measured_state, pack_vehicle, rk4_step, state_derivative
 from lab.model.equilibrium import hover_trim
 from lab.model.mass_properties import RigidPayload
+from lab.schema.airframe import load_airframe
 
 AIRFRAME = load_airframe()
 ROT = AIRFRAME.rotor

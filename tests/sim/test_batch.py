@@ -102,3 +102,23 @@ def test_workers_run_blas_on_one_thread():
     """Idle BLAS threads spin on the cores the other workers need; each worker gets one."""
     per_worker = run_jobs(blas_threads, [(i,) for i in range(4)], workers=2)
     assert all(counts and set(counts) == {1} for counts in per_worker), per_worker
+
+
+def test_a_refusal_in_a_worker_comes_back_as_it_was_raised(tmp_path):
+    """A controller that fails in flight in a pool worker: the parent gets the same error
+    (its file, line and reason), and the pool is not broken by it."""
+    import pytest
+
+    from lab.control.plugins import ControllerError
+
+    (tmp_path / "bad.py").write_text(
+        "from lab.control.interface import Command, Controller\n\n\n"
+        "class Bad(Controller):\n"
+        "    def step(self, t, y, r):\n"
+        "        return Command(0.0, 0.0, 0.0, 1 / 0)\n"
+    )
+    bad = Scenario(controller=f"{tmp_path / 'bad.py'}:Bad", duration=0.3)
+    with pytest.raises(ControllerError) as info:
+        run_many([Scenario(duration=0.3), bad], workers=2)
+    assert info.value.path == str(tmp_path / "bad.py") and info.value.line == 6
+    assert "Bad.step: raised ZeroDivisionError" in str(info.value)

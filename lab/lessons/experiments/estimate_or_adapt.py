@@ -14,7 +14,7 @@ adaptive control over a parametric scheme. This experiment flies both sides:
   directions its uncertainty keeps against the null space of
   :func:`lab.analysis.observability.observability_report` for that sensor set.
 
-Front matter::
+Front matter (:class:`lab.schema.lesson.EstimateOrAdapt`, docs/lesson-file.md)::
 
     experiment = "estimate-or-adapt"
     variants = ["baseline", "parametric", "l1_velocity"]
@@ -68,7 +68,6 @@ from lab.lessons.experiments.common import lesson_scenario, plot_positions, wind
 from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import color, label, subplots
-from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties
 from lab.sim.flight import Flight
 from lab.sim.reference import HeadingSteps
@@ -85,14 +84,9 @@ def clamp_scenario(lesson: Lesson, quick: bool, events: list | None = None) -> S
         settings = copy.deepcopy(settings)
         settings["scenario"]["events"] = events
     sc = lesson_scenario(dataclasses.replace(lesson, settings=settings), quick)
-    ex = lesson.settings.get("excitation", {})
-    if ex:
-        try:
-            ref = HeadingSteps(sc.reference, tuple(ex["times"]), tuple(ex["headings"]))
-        except (KeyError, TypeError) as exc:
-            raise ParameterError(
-                f"{lesson.name}: excitation", ex, f"needs times [s] and headings [rad] ({exc})"
-            ) from None
+    ex = lesson.config.excitation  # checked by the lesson's schema (lab.schema.lesson)
+    if ex is not None:
+        ref = HeadingSteps(sc.reference, tuple(ex.times), tuple(ex.headings))
         sc = dataclasses.replace(sc, reference=ref)
     return sc
 
@@ -102,7 +96,7 @@ def scenarios(lesson: Lesson, quick: bool = False) -> dict[str, Scenario]:
     sc = clamp_scenario(lesson, quick)
     return {
         v: dataclasses.replace(sc, controller=v, name=f"{sc.name}-{v}")
-        for v in lesson.settings.get("variants", ["baseline", "parametric", "l1_velocity"])
+        for v in lesson.config.variants
     }
 
 
@@ -319,8 +313,9 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     first = next(iter(flights.values()))
     t0, t1 = window(lesson, first)
     t_event = min((e.t for e in first.events), default=0.0)
-    t_check = min(t_event + float(lesson.settings.get("check_after", 10.0)), first.duration)
-    t_J = min(float(lesson.settings.get("inertia_at", first.duration)), first.duration)
+    c = lesson.config
+    t_check = min(t_event + c.check_after, first.duration)
+    t_J = min(c.inertia_at if c.inertia_at is not None else first.duration, first.duration)
     fly(dataclasses.replace(first, controller="parametric", duration=0.05, events=()))  # warm up
     clamp: dict[str, Result] = {}
     unmod: dict[str, Result] = {}
@@ -332,7 +327,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             filters["clamp"] = est
     # unobservable: the filter with fewer outputs, beside the baseline, truth and filter
     # without drag like the analysis's model (drag would couple m to the rotation)
-    outputs = list(lesson.settings.get("unobservable_outputs", ["attitude", "rates"]))
+    outputs = list(c.unobservable_outputs)
     no_drag = (0.0, 0.0, 0.0)
     reduced = MassEstimator(
         dataclasses.replace(first.estimator, outputs=tuple(outputs), drag_B=no_drag)
@@ -356,9 +351,9 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         unmod_sc = dataclasses.replace(other, controller="parametric")
         e = estimate_errors(filters["unmodelled"].history(), unmod_sc, t_check, t_J)
         m["unmodelled"] |= {k: e[k] for k in ("mass_error_rel", "cg_error_m", "r_off_m", "m_kg")}
-    order = int(lesson.settings.get("unobservable_order", 2))
-    scheme = str(lesson.settings.get("unobservable_scheme", "mixed"))
-    m["unobservable"] = subspace_comparison(reduced, first, outputs, order, scheme)
+    m["unobservable"] = subspace_comparison(
+        reduced, first, outputs, c.unobservable_order, c.unobservable_scheme
+    )
     if "parametric" in walls:
         n = len(filters["clamp"].history().t)
         m["speed"] = {
