@@ -19,6 +19,7 @@ from lab.app.gate import parse_max_browsers, parse_origin
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
+from lab.estimation.estimator import EstimatorSettings, MassEstimator
 from lab.lessons.lesson_file import load_lesson, parse_lesson
 from lab.lessons.template import fill as fill_template
 from lab.model.airframe import Rotor
@@ -28,6 +29,7 @@ from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.schema.airframe import load_airframe
 from lab.sim.events import Push
+from lab.sim.flight import Flight
 from lab.sim.reference import Hold, Steps, Waypoints
 from lab.sim.scenario import FlightVolume, Rates, Scenario
 from lab.sim.scenario_file import load_scenario, scenario_from_text
@@ -167,6 +169,8 @@ L1B = 'name = "b"\ntitle = "B"\nexperiment = "l1-basics"\nduration = 8.0\n'
 ILC = 'name = "i"\ntitle = "I"\nexperiment = "ilc"\n'
 SHARED = 'name = "s"\ntitle = "S"\nexperiment = "shared-trajectory"\n'
 NOMINAL = '[[fleet]]\nname = "nominal"\n'
+EOA = 'name = "e"\ntitle = "E"\nexperiment = "estimate-or-adapt"\n[scenario]\nduration = 20.0\n'
+PARAMETRIC = 'duration = 1\ncontroller = "parametric"\n[estimator]\n'
 DEEP = "duration = 1.0\nx = " + "{a = " * 1000 + "1" + "}" * 1000 + "\n"
 
 
@@ -564,6 +568,66 @@ CASES = {
         broken_wind_lesson("seeds = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]", f"seeds = {list(range(60))}"),
         "seeds",
         "hours of flight records; at most 4 hours fit one lesson run",
+    ),
+    "estimator-covariance-not-positive": (
+        lambda: EstimatorSettings(prior_mass_rel=0.0),
+        "estimator.prior_mass_rel",
+        "a covariance must be positive",
+    ),
+    "estimator-noise-not-positive": (
+        lambda: EstimatorSettings(noise=(5e-4, -2e-3, 5e-3, 5e-3)),
+        "estimator.noise (attitude)",
+        "a measurement covariance must be > 0",
+    ),
+    "estimator-walk-negative": (
+        lambda: EstimatorSettings(walk_mass_rel=-0.01),
+        "estimator.walk_mass_rel",
+        "must be >= 0",
+    ),
+    "estimator-outputs-unknown": (
+        lambda: EstimatorSettings(outputs=("attitude", "gyros")),
+        "estimator.outputs",
+        "choose from",
+    ),
+    "estimator-rate-not-the-sensors": (
+        lambda: Flight(Scenario(duration=1.0), observer=MassEstimator(EstimatorSettings(rate=100))),
+        "estimator.rate",
+        "the sensor samples at 200 Hz",
+    ),
+    "estimator-rate-in-scenario-file": (
+        sc(PARAMETRIC + "rate = 70\n"),
+        "f.toml, line 4",
+        "estimator.rate = 70.0: the sensor samples at 200 Hz",
+    ),
+    "estimator-noise-in-scenario-file": (
+        sc(PARAMETRIC + "noise = [5e-4, 0.0, 5e-3, 5e-3]\n"),
+        "f.toml, line 4",
+        "estimator.noise[1] = 0.0: must be > 0 (a measurement covariance must be > 0)",
+    ),
+    "estimator-outputs-in-scenario-file": (
+        sc(PARAMETRIC + 'outputs = ["attitude", "gyros"]\n'),
+        "estimator.outputs[1]",
+        '\'gyros\': must be a list of "position", "attitude", "velocity", "rates"',
+    ),
+    "estimator-key-unknown": (
+        sc(PARAMETRIC + "prior_mass = 0.1\n"),
+        "estimator.prior_mass",
+        "unknown key; allowed here: alpha, beta,",
+    ),
+    "estimator-filter-too-long": (
+        sc('duration = 3600.0\ncontroller = "parametric"\n[estimator]\nsubsteps = 2\n'),
+        "f.toml, line 1",
+        "the parametric controller's filter takes 1.44e+06 steps; at most 7.2e+05 fit",
+    ),
+    "lesson-excitation-unequal": (
+        lesson_text(EOA + "[excitation]\ntimes = [5.0, 7.0]\nheadings = [0.8]\n"),
+        "excitation.headings",
+        "one heading per time",
+    ),
+    "lesson-unobservable-outputs-twice": (
+        lesson_text('unobservable_outputs = ["rates", "rates"]\n' + EOA),
+        "unobservable_outputs",
+        "a group twice",
     ),
     "lesson-front-matter-missing": (
         lambda: parse_lesson("# no front matter\n", "l.md"),

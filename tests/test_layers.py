@@ -3,9 +3,9 @@
 Every import statement counts, at the top of a module or inside a function (a cycle hidden
 in a function is still a cycle). Layers from the bottom: model, then the input and output
 of files (reading a TOML file, its problems, the schemas' building blocks, the airframe
-files, atomic outputs, text), control, sim; above them the schemas of scenario and lesson
-files and of the command line (they build the core's objects), analysis and lessons; then
-the app, the benchmark and the command line.
+files, atomic outputs, text), estimation, control, sim; above them the schemas of scenario
+and lesson files and of the command line (they build the core's objects), analysis and
+lessons; then the app, the benchmark and the command line.
 """
 
 from __future__ import annotations
@@ -27,8 +27,9 @@ INPUT = {
 ALLOWED = {
     "model": set(),
     "input": {"model"},
-    "control": {"model"},
-    "sim": {"model", "control", "resources", "input"},
+    "estimation": {"model"},
+    "control": {"model", "estimation"},
+    "sim": {"model", "estimation", "control", "resources", "input"},
 }
 
 #: the scenario-file reader stays in lab/sim, where every caller finds it; it is the

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lab.analysis.load_limits import mass_limits_closed_form
+from lab.app.estimates import LiveEstimates
 from lab.app.history import History
 from lab.app.lesson_flights import (
     compare_scenarios,
@@ -195,6 +196,9 @@ class Snapshot:
         lesson_progress: 0..1 through a compare-lesson, or None.
         limits: the limits the vehicle is at now, in words with for how long.
         rotors_at_limit: which rotors are at a thrust limit now (4 booleans).
+        estimate: the estimator's mass properties now (None: off, or no sample yet;
+            lab.app.estimates).
+        estimating: whether the estimator runs beside the flight.
     """
 
     t: float
@@ -213,6 +217,8 @@ class Snapshot:
     lesson_progress: float | None = None
     limits: tuple[str, ...] = ()
     rotors_at_limit: tuple[bool, ...] = (False, False, False, False)
+    estimate: object = None
+    estimating: bool = False
 
 
 class FlightSession:
@@ -251,6 +257,7 @@ class FlightSession:
         self.replay_index = 0
         self._replay_t = 0.0
         self.flight = Flight(self._free(), keep_logs=False)
+        self.estimates = LiveEstimates()  # the estimator beside the flight, when on
         self.history = History(len(COLUMNS), HISTORY_CAPACITY)
         self.ghost_trails: dict[str, History] = {}
         #: bumped when what is drawn changes (truth, payloads, controller, ghosts)
@@ -467,6 +474,7 @@ class FlightSession:
             self._recover_locked("The flight could not restart", exc.reason)
             return
         self.flight = flight
+        self.estimates.follow(flight)
         self.ghosts = {}
         self._debt = 0.0
         self._stopped_since = None
@@ -671,6 +679,12 @@ class FlightSession:
                 if n in known and (pend is None or n != pend.name)
             )
 
+    def set_estimating(self, on: bool, source: object = None) -> None:
+        """Run the estimator of the mass properties beside the flight (from now), or not."""
+        with self.lock:
+            self.estimates.set_on(self.flight, on)
+            self._changed(source)
+
     # ------------------------------------------------------------------ control
     def set_controller(self, controller: str, source: object = None) -> None:
         """Switch the vehicle's controller now (it starts from a clean state)."""
@@ -769,6 +783,7 @@ class FlightSession:
             main = main_variant(variants)
             self.lesson = LessonRun(lesson, quick, flights, main)
             self.flight = flights[main]
+            self.estimates.follow(self.flight)
             self.ghosts = {v: f for v, f in flights.items() if v != main}
             self.base = flights[main].scenario.truth
             self.onboard = flights[main].scenario.onboard
@@ -898,6 +913,8 @@ class FlightSession:
                 lesson_progress=progress,
                 limits=self.limits_now() if full else (),
                 rotors_at_limit=tuple(bool(v) for v in self._rotors_at_limit),
+                estimate=self.estimates.estimate(),
+                estimating=self.estimates.on,
             )
 
     def plot_window(self, frame: int, points: int) -> tuple[np.ndarray, np.ndarray]:

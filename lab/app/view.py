@@ -33,6 +33,7 @@ import viser
 from lab.analysis.load_limits import hover_feasibility
 from lab.app.analysis_panel import AnalysisPanel, AnalysisResources
 from lab.app.controls import FlyTab, VehicleTab
+from lab.app.estimates import EstimatedCG
 from lab.app.framing import camera_axes, fit_distance
 from lab.app.guide import LEGEND, START_HERE
 from lab.app.inputs import STYLE, Ticker, refusal
@@ -123,6 +124,7 @@ class ClientView:
             client.scene, geometry, rot.F_min, rot.F_max, trail_points=TRAIL_POINTS
         )
         self.wind_arrow = WindArrow(client.scene)
+        self.estimated_cg = EstimatedCG(client.scene)
         gui = client.gui
         with client.atomic():
             gui.add_html(STYLE)
@@ -360,6 +362,8 @@ class ClientView:
         self.wind.show(snap)
         self.lessons.show(snap, s)
         self.vehicle.show(snap, self._feasibility)
+        self.vehicle.estimates.show(snap)
+        self.estimated_cg.set(snap.estimate)  # type: ignore[arg-type]
         self._follow(np.asarray(snap.x[:3], dtype=float))
         if s.settings_epoch != self._epoch and s.settings_source is not self:
             self.sync_settings()

@@ -205,6 +205,8 @@ class Key:
     le: float | None = None
     why: str = ""
     allow_inf: bool = False
+    #: what the key takes, in words (default: the type's own Doc, if any)
+    expects: str = ""
 
 
 def table_of(cls: type, name: str, keys: dict[str, Key], prefix: str = "") -> type[Table]:
@@ -221,14 +223,18 @@ def table_of(cls: type, name: str, keys: dict[str, Key], prefix: str = "") -> ty
         if f.name.startswith("_"):
             continue
         k = keys[f.name]
+        inner = [m for m in getattr(k.tp, "__metadata__", ()) if isinstance(m, Doc)]
+        expects = k.expects or (inner[-1].expects if inner else "")
         tp = Annotated[
             k.tp,
             Field(gt=k.gt, ge=k.ge, lt=k.lt, le=k.le, allow_inf_nan=k.allow_inf)
             if k.tp is float or k.tp == float | None
             else Field(gt=k.gt, ge=k.ge, lt=k.lt, le=k.le),
-            Doc(unit=k.unit, why=k.why),
+            Doc(unit=k.unit, why=k.why, expects=expects),
         ]
         default = f.default if f.default is not dataclasses.MISSING else ...
+        if isinstance(default, tuple):
+            default = list(default)  # a file writes a list
         fields[f.name] = (tp, Field(default, description=docs.get(f.name, "")))
     extra = set(keys) - {f.name for f in dataclasses.fields(cls)}
     if extra:

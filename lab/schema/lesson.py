@@ -50,11 +50,15 @@ from lab.schema.problems import (
     refuse,
 )
 from lab.schema.scenario import (
+    Angle,
+    Event,
     Onboard_,
+    OutputGroup,
     ReferenceTable,
     ScenarioFile,
     Sensor_,
     build,
+    check_filter_work,
     load_airframe_at,
 )
 
@@ -605,6 +609,68 @@ class Wind(Common):
     ]
 
 
+class Excitation(Table):
+    """[excitation]: heading steps on the scenario's reference (the yaw torques that reveal
+    J_zz)."""
+
+    times: Annotated[
+        list[num("s", ge=0.0)],
+        Field(max_length=limits.POINTS_MAX, description="when the heading steps (increasing)"),
+        Doc(expects="a list of times in s"),
+    ]
+    headings: Annotated[
+        list[Angle],
+        Field(max_length=limits.POINTS_MAX, description="the heading from each time on"),
+        Doc(expects="a list of angles in rad, one per time"),
+    ]
+
+
+class EstimateOrAdapt(Common):
+    """experiment = "estimate-or-adapt": the mass properties estimated online (the parametric
+    controller) against L1, with the clamp, an unmodelled disturbance and fewer sensors."""
+
+    experiment: Literal["estimate-or-adapt"]
+    variants: Annotated[
+        list[ControllerName],
+        Field(min_length=1, max_length=limits.VARIANTS_MAX, description="the controllers flown"),
+        Doc(expects="a list of controllers", why="each flies twice"),
+    ] = ["baseline", "parametric", "l1_velocity"]
+    window: Window = None  # type: ignore[assignment]
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    check_after: Annotated[
+        num("s", gt=0.0),
+        Field(description="after the first event: when the mass and the CG are checked"),
+    ] = 10.0
+    inertia_at: Annotated[
+        num("s", gt=0.0),
+        Field(description="when J is read, after the excitation (default: the flight's end)"),
+    ] = None  # type: ignore[assignment]
+    scenario: Annotated[
+        ScenarioFile,
+        Field(description="the clamp flight (its [estimator]: the parametric controller's filter)"),
+    ]
+    excitation: Excitation = None  # type: ignore[assignment]
+    unmodelled_events: Annotated[
+        list[Event],
+        Field(
+            max_length=limits.EVENTS_MAX,
+            description="the unmodelled flights' events, instead of the scenario's",
+        ),
+        Doc(expects="a list of event tables { type = ..., t = ... }"),
+    ] = []
+    unobservable_outputs: Annotated[
+        list[OutputGroup],
+        Field(min_length=1, max_length=4, description="the reduced filter's channel groups"),
+        Doc(expects='a list of "position", "attitude", "velocity", "rates"'),
+    ] = ["attitude", "rates"]
+    unobservable_order: Annotated[
+        whole(ge=0, le=2), Field(description="the observability analysis's highest order")
+    ] = 2
+    unobservable_scheme: Annotated[
+        Literal["thesis", "mixed"], Field(description='its scheme: "thesis" or "mixed"')
+    ] = "mixed"
+
+
 FrontMatter = Annotated[
     Compare
     | Model
@@ -616,7 +682,8 @@ FrontMatter = Annotated[
     | AdaptationLaw
     | TuningGuideline
     | SharedTrajectory
-    | Wind,
+    | Wind
+    | EstimateOrAdapt,
     Field(discriminator="experiment"),
 ]
 
@@ -626,12 +693,14 @@ EXPERIMENTS: dict[str, type[Common]] = {
     "l1-basics": L1Basics, "ilc": ILC, "tuning-contour": TuningContour,
     "adaptation-law": AdaptationLaw, "tuning-guideline": TuningGuideline,
     "shared-trajectory": SharedTrajectory, "wind": Wind,
+    "estimate-or-adapt": EstimateOrAdapt,
 }  # fmt: skip
 
 #: the keys of each experiment's scenario tables
 SCENARIO_TABLES = {"compare": ("scenario",), "model": ("tumble", "offset"),
                    "tuning-contour": ("scenario",), "adaptation-law": ("scenario",),
-                   "tuning-guideline": ("scenario",)}  # fmt: skip
+                   "tuning-guideline": ("scenario",),
+                   "estimate-or-adapt": ("scenario",)}  # fmt: skip
 
 
 # ----------------------------------------------------------------- cross-key checks
@@ -1010,10 +1079,48 @@ def _check_wind(doc: Wind, raw: dict, base: Path | None, scenarios: dict) -> Non
         _budget((key,), seeds, flown, flown)
 
 
+def _check_estimate_or_adapt(
+    doc: EstimateOrAdapt, raw: dict, base: Path | None, scenarios: dict
+) -> None:
+    """The excitation on the flight, the unmodelled events in it, the reduced filter's
+    outputs (for the filter and the analysis), the work: each variant flies twice, the
+    reduced filter once more beside the baseline."""
+    from lab.analysis.observability import resolve_outputs
+    from lab.estimation.estimator import EstimatorSettings
+    from lab.sim.reference import HeadingSteps, Hold
+
+    for i, v in enumerate(doc.variants):
+        if v in doc.variants[:i]:
+            refuse(("variants", i), v, "is listed twice")
+    sc = doc.scenario
+    if doc.inertia_at is not None and doc.inertia_at > sc.duration:
+        refuse(("inertia_at",), doc.inertia_at, f"must be <= scenario.duration = {sc.duration:g} s")
+    ex = doc.excitation
+    if ex is not None:
+        with at(("excitation",), {"reference.headings": "headings", "reference.times": "times"}):
+            HeadingSteps(Hold(), tuple(ex.times), tuple(ex.headings))
+        for i, t in enumerate(ex.times):
+            if t > sc.duration:
+                refuse(("excitation", "times", i), t, f"after the flight: scenario.duration = "
+                       f"{sc.duration:g} s")  # fmt: skip
+    for i, ev in enumerate(doc.unmodelled_events):
+        if ev.t > sc.duration:
+            refuse(("unmodelled_events", i, "t"), ev.t, f"after the flight: scenario.duration = "
+                   f"{sc.duration:g} s")  # fmt: skip
+    build(sc.model_copy(update={"events": doc.unmodelled_events}), base, doc.name,
+          ("unmodelled_events",))  # fmt: skip
+    with at(("unobservable_outputs",), {"outputs": ()}):
+        EstimatorSettings(outputs=tuple(doc.unobservable_outputs))
+        resolve_outputs(list(doc.unobservable_outputs))
+    check_filter_work(sc, ("scenario",))
+    flown = (2 * len(doc.variants) + 1) * sc.duration
+    _budget(("variants",), doc.variants, flown, 2 * len(doc.variants) * sc.duration)
+
+
 _CHECKS = {
     "compare": _check_compare, "model": _check_model, "load-limits": _check_load_limits,
     "observability": _check_observability, "l1-basics": _check_l1_basics, "ilc": _check_ilc,
     "tuning-contour": _check_tuning_contour, "adaptation-law": _check_adaptation_law,
     "tuning-guideline": _check_tuning_guideline, "shared-trajectory": _check_shared_trajectory,
-    "wind": _check_wind,
+    "wind": _check_wind, "estimate-or-adapt": _check_estimate_or_adapt,
 }  # fmt: skip

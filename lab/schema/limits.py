@@ -64,6 +64,12 @@ WIND_SEEDS_MAX = 100
 #: strongest gravity [m/s^2] (Jupiter's is 24.8)
 GRAVITY_MAX = 30.0
 
+#: filter steps of one flight with the parametric controller's filter (duration x
+#: sensor.rate x estimator.substeps): an hour at 200 Hz. Computed from the step's measured
+#: cost, 0.09-0.24 ms on the reference machine (l1lab bench, estimator_step_us; the
+#: lesson's speed.filter_step_us): 1 to 3 minutes at the bound
+FILTER_STEPS_MAX = 720_000
+
 # ------------------------------------------------------------------- lessons
 #: largest lesson file [bytes]; the lab's longest is under 10 kB
 LESSON_BYTES_MAX = 500_000

@@ -17,6 +17,7 @@ from pydantic import Field
 from lab.control.architectures import L1Config, default_axes
 from lab.control.baseline import BaselineParams
 from lab.control.onboard import OnboardParams
+from lab.estimation.estimator import OUTPUT_GROUPS, EstimatorSettings, check_rate
 from lab.model.airframe import Airframe
 from lab.model.dynamics import G_EARTH
 from lab.model.mass_properties import MassProperties, RigidPayload
@@ -160,6 +161,55 @@ Wind_ = table_of(
         "seed": Key("-", tp=int, ge=0),
     },
     "wind",
+)
+
+#: the filter's channel groups, as a file names them
+OutputGroup = Literal["position", "attitude", "velocity", "rates"]
+assert set(OutputGroup.__args__) == set(OUTPUT_GROUPS)  # type: ignore[attr-defined]
+Estimator_ = table_of(
+    EstimatorSettings,
+    "EstimatorTable",
+    {
+        "rate": Key("Hz", gt=0.0, why="the sensor's rate: the filter runs on every sample"),
+        "outputs": Key(
+            "-",
+            tp=Annotated[
+                list[OutputGroup],
+                Field(min_length=1, max_length=len(OUTPUT_GROUPS)),
+                Doc(expects='a list of "position", "attitude", "velocity", "rates"'),
+            ],
+        ),
+        "noise": Key(
+            "-",
+            tp=Annotated[
+                list[Annotated[float, Field(gt=0.0, allow_inf_nan=False)]],
+                Field(min_length=4, max_length=4),
+            ],
+            why="a measurement covariance must be > 0",
+            expects="a list of 4 numbers > 0: position [m], attitude [rad], velocity [m/s], "
+            "rates [rad/s]",
+        ),
+        "prior_mass_rel": Key("-", gt=0.0, why="a covariance must be positive"),
+        "prior_r_off": Key("m", gt=0.0, why="a covariance must be positive"),
+        "prior_inertia_rel": Key("-", gt=0.0, why="a covariance must be positive"),
+        "initial_position": Key("m", gt=0.0, why="a covariance must be positive"),
+        "initial_attitude": Key("rad", gt=0.0, why="a covariance must be positive"),
+        "initial_velocity": Key("m/s", gt=0.0, why="a covariance must be positive"),
+        "initial_rate": Key("rad/s", gt=0.0, why="a covariance must be positive"),
+        "walk_position": Key("m/sqrt(s)", ge=0.0),
+        "walk_attitude": Key("rad/sqrt(s)", ge=0.0),
+        "walk_velocity": Key("m/s/sqrt(s)", ge=0.0),
+        "walk_rate": Key("rad/s/sqrt(s)", ge=0.0),
+        "walk_mass_rel": Key("1/sqrt(s)", ge=0.0),
+        "walk_r_off": Key("m/sqrt(s)", ge=0.0),
+        "walk_inertia_rel": Key("1/sqrt(s)", ge=0.0),
+        "drag_B": Key("N/(m/s)", tp=vector(3, "N/(m/s)", ge=0.0)),
+        "alpha": Key("-", gt=0.0, why="the sigma points' spread"),
+        "beta": Key("-"),
+        "kappa": Key("-"),
+        "substeps": Key("-", tp=whole(ge=1)),
+    },
+    "estimator",
 )
 
 
@@ -381,7 +431,8 @@ class ScenarioFile(Table):
         ControllerName,
         Field(
             description='"baseline", "l1_velocity", "l1_position", "l1_attitude", '
-            '"velocity_tracking", "motors" (no controller: the rotors hold fixed_forces), or '
+            '"velocity_tracking", "parametric" (the baseline on the estimated mass and CG, '
+            'docs/estimation.md), "motors" (no controller: the rotors hold fixed_forces), or '
             "a controller class of yours in a Python file (docs/controllers.md)"
         ),
     ] = "baseline"
@@ -425,6 +476,10 @@ class ScenarioFile(Table):
     baseline: Baseline_ = Baseline_()  # type: ignore[valid-type]
     l1: L1_ = None  # type: ignore[assignment]
     wind: Wind_ = Wind_()  # type: ignore[valid-type]
+    estimator: Annotated[
+        Estimator_,  # type: ignore[valid-type]
+        Field(description="the filter of the parametric controller (docs/estimation.md)"),
+    ] = Estimator_()  # type: ignore[operator]
 
 
 # ----------------------------------------------------------------- building the core's objects
@@ -546,6 +601,18 @@ def _l1(table: L1_ | None, controller: str, rates: Rates, loc: Loc) -> L1Config 
     return cfg
 
 
+def check_filter_work(doc: ScenarioFile, loc: Loc) -> None:
+    """Refuse a flight whose filter (the parametric controller's, a lesson's) would take
+    more than :data:`limits.FILTER_STEPS_MAX` steps (duration x sensor rate x substeps)."""
+    rate, substeps = doc.sensor.rate, doc.estimator.substeps
+    steps = doc.duration * rate * substeps
+    if steps > limits.FILTER_STEPS_MAX:
+        refuse((*loc, "duration"), doc.duration,
+               f"with sensor.rate = {rate:g} Hz and estimator.substeps = {substeps} the "
+               f"parametric controller's filter takes {steps:.3g} steps; at most "
+               f"{limits.FILTER_STEPS_MAX:.3g} fit one flight (an hour at 200 Hz)")  # fmt: skip
+
+
 def _check_work(doc: ScenarioFile, loc: Loc) -> None:
     """The cross-key bounds: integration steps and logged samples of the flight, the volume."""
     for rate, what, most, bound in (
@@ -557,6 +624,8 @@ def _check_work(doc: ScenarioFile, loc: Loc) -> None:
             refuse((*loc, "duration"), doc.duration,
                    f"with rates.{rate} = {hz:g} Hz that is {doc.duration * hz:.3g} {what}; at "
                    f"most {most:.3g} fit one flight ({bound})")  # fmt: skip
+    if doc.controller == "parametric":
+        check_filter_work(doc, loc)
     if doc.volume.z_max <= doc.volume.ground_z:
         refuse((*loc, "volume", "z_max"), doc.volume.z_max,
                f"must be above volume.ground_z = {doc.volume.ground_z:g} m")  # fmt: skip
@@ -604,9 +673,12 @@ def build(
         ("onboard", OnboardParams),
         ("baseline", BaselineParams),
         ("wind", WindParams),
+        ("estimator", EstimatorSettings),
     ):
         with at((*loc, key)):
             kwargs[key] = cls(**getattr(doc, key).model_dump())
+    with at((*loc, "estimator")):
+        check_rate(kwargs["estimator"].rate, kwargs["sensor"].rate)
     if doc.fixed_forces is not None:
         if doc.controller != "motors":
             why = 'applies to controller = "motors" only'

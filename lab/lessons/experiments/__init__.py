@@ -22,6 +22,7 @@ EXPERIMENTS = {
     "adaptation-law": "adaptation_law",
     "shared-trajectory": "shared_trajectory",
     "wind": "wind",
+    "estimate-or-adapt": "estimate_or_adapt",
 }
 
 
