@@ -68,6 +68,18 @@ class _Progress:
         self.bar.close()
 
 
+@contextmanager
+def progress_bar(total: int, label: str) -> Iterator[Callable[[], None]]:
+    """A bar for work done one step at a time in this process (flights chosen one after
+    another, each from the last): call the yielded function after each step. It shows like
+    a batch's: on stderr, and to the callback of :func:`report_progress`."""
+    bar = _Progress(total, label)
+    try:
+        yield bar.update
+    finally:
+        bar.close()
+
+
 def _worker_init() -> None:
     """In each worker process: one BLAS/OpenMP thread (see the module docstring)."""
     threadpool_limits(1)

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from lab.sim.batch import report_progress, run_jobs, run_many
+from lab.sim.batch import progress_bar, report_progress, run_jobs, run_many
 from lab.sim.flight import simulate
 from lab.sim.reference import Steps
 from lab.sim.result import Result
@@ -51,6 +51,17 @@ def test_progress_reaches_an_observer_as_jobs_finish():
         assert heard == [("sweep", k, 3) for k in range(4)] + [("batch", k, 2) for k in range(3)]
         run_jobs(_square, [(1,)])
         assert len(heard) == 7  # nobody listens outside the block
+
+
+def test_work_done_step_by_step_reports_like_a_batch():
+    """A bar for flights chosen one after another (each from the last) tells the same
+    observer, in the same form, as a batch does."""
+    heard: list[tuple[str, int, int]] = []
+    with report_progress(lambda *a: heard.append(a)):
+        with progress_bar(3, "steps") as step:
+            for _ in range(2):
+                step()
+    assert heard == [("steps", 0, 3), ("steps", 1, 3), ("steps", 2, 3)]
 
 
 def test_a_local_dask_cluster_matches_the_local_run_exactly():
