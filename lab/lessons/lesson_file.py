@@ -46,6 +46,9 @@ EXPERIMENT_KEYS: dict[str, tuple[str, ...]] = {
         "quick_sets", "sets", "trajectory",
     ),
     "tuning-contour": ("beyond", "grid", "quick_duration", "scenario", "window"),
+    "auto-tune": (
+        "domain", "grid", "landscape", "safeopt", "safety", "scenario", "target_ratio", "window",
+    ),
     "adaptation-law": ("controller", "quick_duration", "scenario", "stress_offset", "window"),
     "tuning-guideline": (
         "L", "condition_points", "condition_range", "cutoffs", "designs", "onset_cutoffs",
@@ -62,6 +65,7 @@ SENSITIVITY_TABLES = ("onboard", "sensor")
 CONDITIONAL_NOTES: dict[str, tuple[str, ...]] = {
     "compare": ("order_differs",),
     "tuning-contour": ("edge_minimum",),
+    "auto-tune": ("unsafe", "short"),
 }
 
 #: the lessons folder of the lab (override with L1LAB_LESSONS)

@@ -20,6 +20,7 @@ EXPERIMENTS = {
     "tuning-contour": "tuning_contour",
     "tuning-guideline": "tuning_guideline",
     "adaptation-law": "adaptation_law",
+    "auto-tune": "auto_tune",
 }
 
 

@@ -1,0 +1,126 @@
+"""The auto-tune lesson (thesis 8.2: safe automatic tuning of L1 with SafeOpt)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lab.app.lesson_flights import with_vehicle
+from lab.lessons.experiments.auto_tune import Scorer, tuned
+from lab.lessons.experiments.common import lesson_scenario
+from lab.lessons.lesson_file import load_lesson
+from lab.lessons.runner import run_lesson
+from lab.model.airframe import load_airframe
+from lab.model.mass_properties import RigidPayload
+from lab.model.pendulum import SuspendedPayload
+from lab.sim.flight import simulate
+
+REQUIRED = ("flights", "unsafe_flights", "best", "grid_best_cost", "ratio_to_grid")
+
+
+def test_a_quick_run_writes_its_figures_and_metrics(tmp_path):
+    res = run_lesson("auto-tune", quick=True)
+    res.write(tmp_path)
+    data = json.loads((tmp_path / "result.json").read_text())
+    m = data["metrics"]
+    assert data["quick"] and all(k in m for k in REQUIRED)
+    assert set(m["best"]) >= {"omega_c", "pole", "cost"}
+    assert {"safe_set.png", "flights.png"} <= {p.name for p in tmp_path.iterdir()}
+    assert m["flights"] == 10 and len(m["sampled"]) == 10
+    assert m["unsafe_flights"] == 0
+    # the seed is the thesis's tuning of the velocity L1, and it is flown first
+    assert (m["seed"]["omega_c"], m["seed"]["m"]) == (1.8, 2.1)
+    assert m["sampled"][0]["cost"] == m["seed"]["cost"]
+    assert "(after the run)" not in res.sheet
+
+
+@pytest.fixture(scope="module")
+def full():
+    return run_lesson("auto-tune")
+
+
+def test_the_full_run_tunes_safely_and_beats_the_grid(full):
+    """The issue's numbers: within 10 % of the best of the Fig. 7.10 grid in at most 30
+    flights, none above the threshold; the landscape says what the threshold means."""
+    m = full.metrics
+    assert m["flights"] <= 30 and m["unsafe_flights"] == 0
+    assert m["ratio_to_grid"] <= m["target_ratio"] == 1.1
+    assert all(f["cost"] <= m["max_cost"] for f in m["sampled"])
+    assert m["max_cost"] == pytest.approx(1.35 * m["seed"]["cost"], rel=1e-12)
+    # every landscape flight above the threshold oscillates or saturates
+    land = m["landscape"]
+    assert land["above"] > 0 and land["above_unsteady"] == land["above"]
+    assert m["safe_set"]["wrongly_safe"] == 0
+    # the tables: the counts beside 8.2's expectation, and one row per flight
+    summary, flights = full.tables
+    rows = {r[0]: r for r in summary.rows}
+    assert rows["flights flown"][1] == m["flights"]
+    assert next(r for k, r in rows.items() if k.startswith("flights above"))[1:] == [0, "none"]
+    assert len(flights.rows) == m["flights"]
+
+
+def test_the_best_cost_is_the_cost_of_the_best_flight(full):
+    """Flying the reported best tuning again gives the reported cost (flights are
+    deterministic given their seed), and it is the lowest cost of the flights."""
+    m = full.metrics
+    lesson = load_lesson("auto-tune")
+    base = lesson_scenario(lesson, False)
+    t0, t1 = lesson.settings["window"]
+    again = Scorer(t0, t1, base.onboard.tilt_max)(
+        simulate(tuned(base, np.array([m["best"]["omega_c"], m["best"]["m"]])))
+    )
+    assert again.cost == m["best"]["cost"]
+    assert m["best"]["cost"] == min(f["cost"] for f in m["sampled"])
+
+
+def test_my_vehicle_is_tuned_for_itself():
+    """With the browser's vehicle (a clamp and the pendulum) the grid and SafeOpt fly that
+    vehicle: its costs are its own, and SafeOpt stays below its threshold."""
+    af = load_airframe()
+    truth = af.mass.with_payload(RigidPayload(0.063, af.leg("aft_right")))
+    bob = SuspendedPayload(0.05, 0.55, af.leg("back_left"), name="pendulum")
+    nominal = run_lesson("auto-tune", quick=True).metrics
+    mine = run_lesson(with_vehicle(load_lesson("auto-tune"), truth, bob), quick=True).metrics
+    assert mine["seed"]["cost"] > nominal["seed"]["cost"]  # the payloads cost the thesis tuning
+    assert mine["grid_best_cost"] != nominal["grid_best_cost"]
+    assert mine["unsafe_flights"] == 0
+
+
+def _variant(tmp_path, *changes: tuple[str, str]):
+    """The lesson with some of its front matter changed, as a teacher's copy."""
+    text = load_lesson("auto-tune").path.read_text()
+    for old, new in changes:
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / "auto-tune-copy.md"
+    path.write_text(text)
+    return load_lesson(path)
+
+
+@pytest.mark.slow
+def test_from_a_poor_seed_it_still_reaches_the_grid_in_thirty_flights(tmp_path):
+    """The thesis's tuning is already close to the grid's best, so the nominal run meets the
+    target with its first flight; from a corner of the grid that costs far more, the target
+    is met by SafeOpt's own flights."""
+    m = run_lesson(_variant(tmp_path, ("# seed = [1.8, 2.1]", "seed = [1.0, 4.2]"))).metrics
+    assert (m["seed"]["omega_c"], m["seed"]["m"]) == (1.0, 4.2)
+    assert m["seed_ratio_to_grid"] > 2 * m["target_ratio"]
+    assert m["flights"] <= 30 and m["unsafe_flights"] == 0
+    assert m["ratio_to_grid"] <= m["target_ratio"]
+    assert 1 < m["flights_to_target"] <= 30
+
+
+@pytest.mark.slow
+def test_a_bolder_model_flies_above_the_threshold(tmp_path):
+    """docs/safeopt.md §2: the lesson's prior is cautious because a smoother, bolder one
+    believes the climb towards the oscillating tunings later than it comes."""
+    bold = _variant(
+        tmp_path,
+        ("lengthscale = [0.5, 0.75]", "lengthscale = [1.0, 2.0]"),
+        ("beta = 3.0 ", "beta = 2.0 "),
+    )
+    m = run_lesson(bold).metrics
+    assert m["unsafe_flights"] > 0
+    assert m["unsafe_flights"] == sum(f["cost"] > m["max_cost"] for f in m["sampled"])
