@@ -18,13 +18,16 @@ a student's block with the compiled one (:func:`lab.control.l1.l1_axis_step`) an
 
 from __future__ import annotations
 
+import inspect
 import math
+from pathlib import Path
 
 import numpy as np
 
 from lab.control.architectures import L1Config
 from lab.control.interface import COMMAND_RATE, Controller, ReferenceSample
 from lab.control.l1 import L1AxisParams
+from lab.control.plugins import ControllerError, load_module, split_spec
 from lab.control.stacks import Baseline, l1_signals
 
 
@@ -99,6 +102,56 @@ class ReferenceAxis(L1AxisBlock):
         u = self.u_f
         self.u_f = a * u + (1.0 - a) * v
         return u
+
+
+def _split_block_spec(spec: str, base_dir: str | Path | None) -> tuple[Path, str]:
+    """The file (absolute) and the class name ("" if not named) of ``FILE.py[:ClassName]``."""
+    name = spec if ".py:" in spec else f"{spec}:"
+    file, _, cls_name = name.rpartition(":")
+    path, _ = split_spec(f"{file}:X", base_dir)
+    return path, cls_name
+
+
+def load_block(spec: str, base_dir: str | Path | None = None) -> type[L1AxisBlock]:
+    """The student's block class in ``FILE.py`` (the one L1AxisBlock subclass there) or
+    ``FILE.py:ClassName`` (the file relative to ``base_dir``, default the working folder).
+
+    Raises:
+        ControllerError: the file is missing or does not load, or has no such block.
+    """
+    path, cls_name = _split_block_spec(spec, base_dir)
+    module = load_module(path)
+    found = {
+        n: v
+        for n, v in vars(module).items()
+        if inspect.isclass(v) and issubclass(v, L1AxisBlock) and v.__module__ == module.__name__
+    }
+    if cls_name:
+        if cls_name not in found:
+            raise ControllerError(
+                str(path),
+                None,
+                f"class {cls_name}",
+                f"no L1AxisBlock of that name: {sorted(found)}",
+            )
+        return found[cls_name]
+    if len(found) != 1:
+        raise ControllerError(
+            str(path),
+            None,
+            "file",
+            f"must define exactly one L1AxisBlock subclass (found {sorted(found)}); "
+            "or name it: FILE.py:ClassName",
+        )
+    return next(iter(found.values()))
+
+
+def block_spec(spec: str, base_dir: str | Path | None = None) -> str:
+    """``spec`` (``FILE.py`` or ``FILE.py:ClassName``) with its file made absolute, once the
+    block loads (:func:`load_block`)."""
+    load_block(spec, base_dir)
+    path, cls_name = _split_block_spec(spec, base_dir)
+    return f"{path}:{cls_name}" if cls_name else str(path)
 
 
 class PositionL1(Controller):

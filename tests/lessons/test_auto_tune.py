@@ -12,9 +12,9 @@ from lab.lessons.experiments.auto_tune import Scorer, tuned
 from lab.lessons.experiments.common import lesson_scenario
 from lab.lessons.lesson_file import load_lesson
 from lab.lessons.runner import run_lesson
-from lab.model.airframe import load_airframe
 from lab.model.mass_properties import RigidPayload
 from lab.model.pendulum import SuspendedPayload
+from lab.schema.airframe import load_airframe
 from lab.sim.flight import simulate
 
 REQUIRED = ("flights", "unsafe_flights", "best", "grid_best_cost", "ratio_to_grid")

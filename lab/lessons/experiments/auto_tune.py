@@ -46,7 +46,6 @@ believed safe whose cost is above the threshold), ``landscape`` (``flights``, ``
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -63,6 +62,7 @@ from lab.lessons.lesson_file import Lesson
 from lab.lessons.result import LessonResult, Table
 from lab.lessons.style import color, subplots
 from lab.model.errors import ParameterError
+from lab.schema.lesson import arange
 from lab.sim.batch import progress_bar, run_many
 from lab.sim.flight import simulate
 from lab.sim.result import Result
@@ -89,8 +89,9 @@ class Score:
     saturated_fraction: float
     completed: bool
 
-    def unsteady(self, safety: Safety) -> bool:
-        """Whether the flight oscillates or saturates (by ``safety``'s measures)."""
+    def unsteady(self, safety: Any) -> bool:
+        """Whether the flight oscillates or saturates (by the measures of the lesson's
+        ``[safety]`` table)."""
         return not self.completed or (
             self.oscillation_m > safety.oscillation_m
             or self.saturated_fraction > safety.saturated_fraction
@@ -125,88 +126,32 @@ class Scorer:
         )
 
 
-@dataclass(frozen=True)
-class Safety:
-    """The threshold and what it stands for.
-
-    Attributes:
-        over_seed: the threshold relative to the seed's cost: a flight is safe while its
-            cost is at most ``J_max = over_seed J(seed)`` (eq. 7.9 grows with a payload, so
-            a threshold relative to the thesis's tuning on the same vehicle means the same
-            for every vehicle).
-        oscillation_m: a flight whose :attr:`Score.oscillation_m` is above this oscillates [m].
-        saturated_fraction: a flight at its tilt limit for more than this fraction of the
-            window saturates.
-    """
-
-    over_seed: float
-    oscillation_m: float
-    saturated_fraction: float
-
-    @classmethod
-    def of(cls, settings: dict) -> Safety:
-        s = settings.get("safety", {})
-        if "max_cost_over_seed" not in s:
-            raise ParameterError(
-                "safety.max_cost_over_seed", None, "the lesson must state its threshold"
-            )
-        out = cls(
-            float(s["max_cost_over_seed"]),
-            float(s.get("oscillation_m", 0.05)),
-            float(s.get("saturated_fraction", 0.05)),
-        )
-        for k, v in dataclasses.asdict(out).items():
-            if not (np.isfinite(v) and v > 0):
-                raise ParameterError(f"safety.{k}", v, "must be a number > 0")
-        if out.over_seed <= 1.0:
-            raise ParameterError(
-                "safety.max_cost_over_seed", out.over_seed, "must be > 1: the seed is safe"
-            )
-        return out
+def axis_values(axes: Any, quick: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The omega_c [rad/s] and m [1/s] values of a checked ``[domain]`` or ``[landscape]``
+    table (every other value under --quick)."""
+    step = 2 if quick else 1
+    return arange(axes.omega_c)[::step], arange(axes.pole)[::step]
 
 
-def axis_values(settings: dict, table: str, quick: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """The omega_c [rad/s] and m [1/s] values of a ``[table]`` of [start, stop, step] ranges
-    (every other value under --quick)."""
-    t = settings.get(table, {})
-    out = []
-    for key in ("omega_c", "pole"):
-        spec = t.get(key)
-        if not (isinstance(spec, list) and len(spec) == 3):
-            raise ParameterError(f"{table}.{key}", spec, "must be [start, stop, step]")
-        values = np.round(np.arange(*[float(v) for v in spec]), 6)
-        if values.size == 0 or np.any(values <= 0):
-            raise ParameterError(f"{table}.{key}", spec, "must give values > 0")
-        out.append(values[:: 2 if quick else 1])
-    return out[0], out[1]
-
-
-def safeopt_params(settings: dict, safety: Safety) -> SafeOptParams:
+def safeopt_params(config: Any) -> SafeOptParams:
     """The prior of the lesson's ``[safeopt]`` table for the cost relative to the seed's,
     ``J / J(seed)``, with the lesson's threshold on it."""
-    s = settings.get("safeopt", {})
+    s = config.safeopt
     return SafeOptParams(
-        threshold=safety.over_seed,
-        lengthscale=tuple(s.get("lengthscale", (0.5, 0.75))),
-        signal_std=float(s.get("signal_std", 0.4)),
-        noise_std=float(s.get("noise_std", 0.015)),
-        beta=float(s.get("beta", 3.0)),
+        threshold=config.safety.max_cost_over_seed,
+        lengthscale=tuple(s.lengthscale),
+        signal_std=s.signal_std,
+        noise_std=s.noise_std,
+        beta=s.beta,
     )
 
 
-def seed_tuning(settings: dict) -> np.ndarray:
+def seed_tuning(config: Any) -> np.ndarray:
     """The seed (omega_c [rad/s], m [1/s]): the lesson's, else the thesis's tuned x/y values."""
-    seed = settings.get("safeopt", {}).get("seed")
-    if seed is None:
+    if config.safeopt.seed is None:
         xy = default_axes("velocity")[0]
         return np.array([xy.omega_c, xy.m])
-    if not (isinstance(seed, list) and len(seed) == 2 and all(_positive(v) for v in seed)):
-        raise ParameterError("safeopt.seed", seed, "must be [omega_c, m], two numbers > 0")
-    return np.array([float(v) for v in seed])
-
-
-def _positive(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v) and v > 0
+    return np.array(config.safeopt.seed, dtype=float)
 
 
 def tuned(base: Scenario, x: np.ndarray) -> Scenario:
@@ -232,14 +177,14 @@ def optimise(
 
 
 def run(lesson: Lesson, quick: bool = False) -> LessonResult:
-    st = lesson.settings
+    cfg = lesson.config
     base = lesson_scenario(lesson, quick)
     t0, t1 = window(lesson, base)
-    safety = Safety.of(st)
+    safety = cfg.safety
     score = Scorer(t0, t1, base.onboard.tilt_max)
-    target = float(st.get("target_ratio", 1.1))
+    target = cfg.target_ratio
     # 1. the Fig. 7.10 grid, the yardstick
-    gw, gm = grid(st, quick)
+    gw, gm = grid(cfg, quick)
     flown_grid = run_many(
         sweep_scenarios(base, gw, gm), reduce=score, progress=f"{lesson.name}: Fig. 7.10 grid"
     )
@@ -247,11 +192,10 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     gi, gj = np.unravel_index(np.nanargmin(grid_cost), grid_cost.shape)
     grid_best = float(grid_cost[gi, gj])
     # 2. SafeOpt, from the seed: its flight sets the threshold
-    dw, dm = axis_values(st, "domain")
+    dw, dm = axis_values(cfg.domain)
     domain = grid_domain(dw, dm)
-    seed = seed_tuning(st)
-    s = st.get("safeopt", {})
-    budget = int(s.get("quick_flights", 10) if quick else s.get("flights", 30))
+    seed = seed_tuning(cfg)
+    budget = cfg.safeopt.quick_flights if quick else cfg.safeopt.flights
     with progress_bar(budget, f"{lesson.name}: SafeOpt flights") as step:
         first = score(simulate(tuned(base, seed)))
         step()
@@ -259,13 +203,13 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             raise ParameterError(
                 "safeopt.seed", seed.tolist(), "the seed's flight stopped early: no safe seed"
             )
-        max_cost = safety.over_seed * first.cost
-        opt = SafeOpt(domain, safeopt_params(st, safety), seed[None, :])
+        max_cost = safety.max_cost_over_seed * first.cost
+        opt = SafeOpt(domain, safeopt_params(cfg), seed[None, :])
         opt.add(seed, 1.0)
         rest, stopped = optimise(opt, base, score, first.cost, budget - 1, step)
     flown = [(seed, first), *rest]
     # 3. the landscape under SafeOpt's domain (for the figure and the threshold's meaning)
-    lw, lm = axis_values(st, "landscape", quick)
+    lw, lm = axis_values(cfg.landscape, quick)
     land = run_many(
         sweep_scenarios(base, lw, lm), reduce=score, progress=f"{lesson.name}: landscape"
     )
@@ -295,7 +239,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         "flights_to_target": within[0] if within else None,
         "flights_to_grid_best": beaten[0] if beaten else None,
         "flight_of_best": k_best + 1,
-        "max_cost_over_seed": safety.over_seed,
+        "max_cost_over_seed": safety.max_cost_over_seed,
         "max_cost": max_cost,
         "oscillation_m": safety.oscillation_m,
         "saturated_fraction": safety.saturated_fraction,
@@ -326,7 +270,7 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
             "the seed itself oscillates or saturates on this vehicle, so a threshold relative "
             "to its cost lets SafeOpt fly tunings as unsteady as it"
         )
-    notes = st.get("notes", {})
+    notes = cfg.notes
     if out.metrics["unsafe_flights"] and "unsafe" in notes:
         out.notes.append(notes["unsafe"].strip())
     if out.metrics["ratio_to_grid"] > target and "short" in notes:
