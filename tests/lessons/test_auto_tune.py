@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from lab.app.lesson_flights import with_vehicle
-from lab.lessons.experiments.auto_tune import Scorer, tuned
+from lab.lessons.experiments.auto_tune import LIVE_FIGURE, Scorer, tuned
 from lab.lessons.experiments.common import lesson_scenario
 from lab.lessons.lesson_file import load_lesson
+from lab.lessons.live import report_figures
 from lab.lessons.runner import run_lesson
 from lab.model.mass_properties import RigidPayload
 from lab.model.pendulum import SuspendedPayload
@@ -21,7 +22,9 @@ REQUIRED = ("flights", "unsafe_flights", "best", "grid_best_cost", "ratio_to_gri
 
 
 def test_a_quick_run_writes_its_figures_and_metrics(tmp_path):
-    res = run_lesson("auto-tune", quick=True)
+    watched: list[tuple[str, object]] = []
+    with report_figures(lambda name, fig: watched.append((name, fig))):
+        res = run_lesson("auto-tune", quick=True)
     res.write(tmp_path)
     data = json.loads((tmp_path / "result.json").read_text())
     m = data["metrics"]
@@ -34,6 +37,12 @@ def test_a_quick_run_writes_its_figures_and_metrics(tmp_path):
     assert (m["seed"]["omega_c"], m["seed"]["m"]) == (1.8, 2.1)
     assert m["sampled"][0]["cost"] == m["seed"]["cost"]
     assert "(after the run)" not in res.sheet
+    # a watching browser saw the search grow: one figure per flight, the last with every one
+    assert [name for name, _ in watched] == [LIVE_FIGURE] * m["flights"]
+    points = [c.get_offsets() for c in watched[-1][1].axes[0].collections if c.get_label()]
+    flown = next(p for p in points if len(p) == m["flights"])
+    sampled = [[f["omega_c"], f["pole"]] for f in m["sampled"]]
+    assert np.allclose(flown, sampled, rtol=0, atol=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -46,6 +46,7 @@ believed safe whose cost is above the threshold), ``landscape`` (``flights``, ``
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,6 +57,7 @@ from matplotlib.ticker import FormatStrFormatter, MaxNLocator
 
 from lab.analysis.safeopt import SafeOpt, SafeOptParams, grid_domain
 from lab.control.architectures import default_axes
+from lab.lessons import live
 from lab.lessons.experiments.common import lesson_scenario, window
 from lab.lessons.experiments.tuning_contour import grid, sweep_scenarios
 from lab.lessons.lesson_file import Lesson
@@ -70,6 +72,8 @@ from lab.sim.scenario import Scenario
 
 #: a tilt counts as "at its limit" from this fraction of ``tilt_max`` on
 AT_LIMIT = 0.95
+#: the name of the figure a watching browser sees grow during SafeOpt's flights
+LIVE_FIGURE = "SafeOpt so far, over the Fig. 7.10 grid"
 
 
 @dataclass(frozen=True)
@@ -160,19 +164,26 @@ def tuned(base: Scenario, x: np.ndarray) -> Scenario:
 
 
 def optimise(
-    opt: SafeOpt, base: Scenario, score: Scorer, scale: float, flights: int, step: Any
+    opt: SafeOpt,
+    base: Scenario,
+    score: Scorer,
+    scale: float,
+    flights: int,
+    after: Callable[[list[tuple[np.ndarray, Score]]], None],
 ) -> tuple[list[tuple[np.ndarray, Score]], str | None]:
     """Fly ``flights`` of SafeOpt's proposals one after another, each cost told to it
-    divided by ``scale``; returns the flights and, if it had to stop early, why."""
+    divided by ``scale`` and ``after(flights so far)`` called; returns the flights and, if
+    it had to stop early, why."""
     flown: list[tuple[np.ndarray, Score]] = []
     for _ in range(flights):
         x = opt.next()
         s = score(simulate(tuned(base, x)))
         flown.append((x, s))
-        step()
         if not s.completed:
+            after(flown)
             return flown, f"the flight at ({x[0]:g}, {-x[1]:g}) stopped early: SafeOpt stopped"
         opt.add(x, s.cost / scale)
+        after(flown)
     return flown, None
 
 
@@ -198,7 +209,6 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
     budget = cfg.safeopt.quick_flights if quick else cfg.safeopt.flights
     with progress_bar(budget, f"{lesson.name}: SafeOpt flights") as step:
         first = score(simulate(tuned(base, seed)))
-        step()
         if not first.completed:
             raise ParameterError(
                 "safeopt.seed", seed.tolist(), "the seed's flight stopped early: no safe seed"
@@ -206,7 +216,27 @@ def run(lesson: Lesson, quick: bool = False) -> LessonResult:
         max_cost = safety.max_cost_over_seed * first.cost
         opt = SafeOpt(domain, safeopt_params(cfg), seed[None, :])
         opt.add(seed, 1.0)
-        rest, stopped = optimise(opt, base, score, first.cost, budget - 1, step)
+
+        def after(rest: list[tuple[np.ndarray, Score]]) -> None:
+            """The progress bar, and (for a browser watching) the search so far over the
+            grid's contour."""
+            step()
+            so_far = [(seed, first), *rest]
+            live.show(
+                LIVE_FIGURE,
+                lambda: _plot_safe_set(
+                    (gw, gm, grid_cost),
+                    (dw, dm, opt.safe[: len(domain)]),
+                    so_far,
+                    (gw, gm),
+                    _live_metrics(so_far, max_cost, np.array([gw[gj], gm[gi]])),
+                    "the Fig. 7.10 grid",
+                    "so far",
+                ),
+            )
+
+        after([])
+        rest, stopped = optimise(opt, base, score, first.cost, budget - 1, after)
     flown = [(seed, first), *rest]
     # 3. the landscape under SafeOpt's domain (for the figure and the threshold's meaning)
     lw, lm = axis_values(cfg.landscape, quick)
@@ -352,7 +382,19 @@ def _tables(m: dict[str, Any], budget: int) -> list[Table]:
     return [summary, flights]
 
 
-def _plot_safe_set(land, dom, flown, grid_axes, m) -> Figure:  # type: ignore[no-untyped-def]
+def _live_metrics(
+    flown: list[tuple[np.ndarray, Score]], max_cost: float, grid_best: np.ndarray
+) -> dict[str, Any]:
+    """What :func:`_plot_safe_set` marks, for the flights so far."""
+    costs = [f.cost if f.completed else np.inf for _, f in flown]
+    x, f = flown[int(np.argmin(costs))]
+    return {"max_cost": max_cost, "grid_best": _tuning(grid_best), "best": _tuning(x, f.cost)}
+
+
+def _plot_safe_set(land, dom, flown, grid_axes, m, source="landscape", when="at the end") -> Figure:  # type: ignore[no-untyped-def]
+    """The cost over ``land`` (omega_c, m, cost), ``source`` saying which flights those
+    are; SafeOpt's safe set over ``dom`` (omega_c, m, mask) ``when``, its flights, the
+    grid's outline, its best and SafeOpt's best."""
     lw, lm, cost = land
     top_cost = m["max_cost"]
     dw, dm, safe = dom
@@ -362,17 +404,19 @@ def _plot_safe_set(land, dom, flown, grid_axes, m) -> Figure:  # type: ignore[no
         shown = np.where(np.isfinite(cost), np.minimum(cost, top), top)
         levels = np.linspace(float(np.nanmin(shown)), top, 21)
         cs = ax.contourf(lw, -lm, shown, levels=levels, cmap="viridis", extend="max")
-        bar = fig.colorbar(cs, ax=ax, label=f"cost J, eq. 7.9 (landscape; shown up to {top:.2f})")
+        label = f"cost J, eq. 7.9 ({source}; shown up to {top:.2f})"
+        bar = fig.colorbar(cs, ax=ax, label=label)
         bar.locator = MaxNLocator(8)
         bar.formatter = FormatStrFormatter("%.2f")
         bar.update_ticks()
-        ax.contour(lw, -lm, shown, levels=[top_cost], colors="red", linewidths=2)
-        ax.plot([], [], color="red", lw=2, label=f"J = J_max = {top_cost:.3f} (landscape)")
+        if np.min(shown) < top_cost < np.max(shown):
+            ax.contour(lw, -lm, shown, levels=[top_cost], colors="red", linewidths=2)
+            ax.plot([], [], color="red", lw=2, label=f"J = J_max = {top_cost:.3f} ({source})")
     mask = safe.reshape(len(dw), len(dm)).T.astype(float)
     if mask.shape[0] > 1 and mask.shape[1] > 1:
         ax.contourf(dw, -dm, mask, levels=[0.5, 1.5], colors="white", alpha=0.25)
         ax.contour(dw, -dm, mask, levels=[0.5], colors="white", linewidths=1.5, linestyles="--")
-        ax.plot([], [], color="white", ls="--", label="SafeOpt's safe set at the end")
+        ax.plot([], [], color="white", ls="--", label=f"SafeOpt's safe set {when}")
     gw, gm = grid_axes
     ax.add_patch(
         Rectangle((gw[0], -gm[-1]), gw[-1] - gw[0], gm[-1] - gm[0], fill=False, ec="k", ls=":")
