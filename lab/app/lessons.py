@@ -4,8 +4,10 @@ A compare-lesson flies live (:meth:`~lab.app.session.FlightSession.start_lesson`
 controllers side by side, the vehicle and the ghosts in thesis colours, with a progress
 bar; its table appears when every flight has ended. Any other lesson runs headless in a
 worker thread (:func:`lab.lessons.runner.run_lesson`), its progress bar fed by the batches
-it runs (:func:`lab.sim.batch.report_progress`); its tables, notes and figures appear when
-it is done. Its recorded flights can then be replayed beside the vehicle, step by step
+it runs (:func:`lab.sim.batch.report_progress`); a lesson that searches one flight after
+another shows its search as it goes (:func:`lab.lessons.live.report_figures`: the auto-tune
+lesson's safe set and flights over the Fig. 7.10 grid); its tables, notes and figures appear
+when it is done. Its recorded flights can then be replayed beside the vehicle, step by step
 (the ILC lesson's iterations, both frameworks side by side), with the value of each step
 (the error per iteration) plotted as the replay goes on.
 """
@@ -24,6 +26,7 @@ from lab.app.overlays import LANE_SPACING
 from lab.app.session import FlightSession, Snapshot
 from lab.lessons import template
 from lab.lessons.lesson_file import LESSON_DIR, Lesson, load_lesson, load_lesson_by_name
+from lab.lessons.live import report_figures
 from lab.lessons.result import Replay
 from lab.lessons.style import color, label
 from lab.model.errors import ParameterError
@@ -117,6 +120,8 @@ class LessonTab:
         with gui.add_folder("Lesson sheet", expand_by_default=True):
             self.body = gui.add_markdown("")
         self._images: list[viser.GuiImageHandle] = []
+        #: the figures a running lesson shows, by name (see _live_figure)
+        self._live: dict[str, viser.GuiImageHandle] = {}
         self._playback: Replay | None = None
         self._shown: object = None
         self._busy = False
@@ -207,10 +212,12 @@ class LessonTab:
         from lab.lessons.runner import run_lesson
 
         try:
-            with report_progress(
-                lambda what, done, total: self._progress(lesson, what, done, total)
+            with (
+                report_progress(lambda what, done, n: self._progress(lesson, what, done, n)),
+                report_figures(self._live_figure),
             ):
                 result = run_lesson(lesson, quick=quick)
+            self._clear_figures()  # the live figures make way for the run's own
             self.results.content = result_markdown(result)
             self.show_sheet(lesson, result.sheet)
             self._playback = result.playback()
@@ -292,10 +299,24 @@ class LessonTab:
             self._charted = key
             chart.data = self._chart_data(playback, upto)
 
+    def _live_figure(self, name: str, fig: object) -> None:
+        """A running lesson shows how far it is (the auto-tune lesson: SafeOpt's flights and
+        safe set so far): the first figure of a name is added, a later one replaces it."""
+        img = figure_image(fig)
+        handle = self._live.get(name)
+        if handle is not None:
+            handle.image = img
+            return
+        with self.figures:
+            self._live[name] = self.gui.add_image(img, label=name)
+        self._images.append(self._live[name])
+        self.figures.visible = True
+
     def _clear_figures(self) -> None:
         for img in self._images:
             img.remove()
         self._images = []
+        self._live = {}
         self.figures.visible = False
 
     def show(self, snap: Snapshot, session: FlightSession) -> None:

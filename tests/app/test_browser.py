@@ -395,6 +395,53 @@ def test_ilc_iterations_replay_one_after_another(browser: Browser) -> None:
     wait_until(lambda: s.speed == 1.0, 30, "speed x1")
 
 
+def test_auto_tune_runs_for_my_vehicle_and_shows_its_search_as_it_flies(
+    browser: Browser, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The auto-tune lesson "with my vehicle" (the clamp attached): its progress bar goes
+    through the grid, SafeOpt's flights and the landscape; while SafeOpt flies, the Lesson
+    figures show its flights and safe set over the grid's contour, one update per flight;
+    then the run's own figures replace that one."""
+    from lab.lessons.experiments.auto_tune import LIVE_FIGURE
+
+    page, s, lessons = browser.page, browser.session, browser.view.lessons
+    ensure_playing(browser)
+    tab(page, "Vehicle")
+    expect(page.get_by_label("payload", exact=True)).to_have_value("clamp")
+    page.get_by_role("button", name="Attach payload").click()
+    wait_until(lambda: "clamp" in s.flight.payloads, 30, "the clamp to be attached")
+    heard: list[tuple[str, int, int]] = []
+    shown: list[str] = []
+    # listen to what the tab is told (as well as showing it)
+    progress, live = lessons._progress, lessons._live_figure
+    monkeypatch.setattr(
+        lessons, "_progress", lambda lesson, *a: (heard.append(a), progress(lesson, *a))
+    )
+    monkeypatch.setattr(
+        lessons, "_live_figure", lambda name, fig: (shown.append(name), live(name, fig))
+    )
+    tab(page, "Lesson")
+    choose(page, "lesson", "auto-tune")
+    page.get_by_label("quick run (short flights)").check()
+    page.get_by_label("with my vehicle").check()
+    page.get_by_role("button", name="Run lesson").click()
+    expect(page.get_by_text(LIVE_FIGURE).first).to_be_visible(timeout=180_000)
+    wait_until(lambda: not lessons._busy, 240, "the lesson to end")
+    expect(page.get_by_role("cell", name="flights flown", exact=True)).to_be_visible()
+    assert shown == [LIVE_FIGURE] * 10  # the seed and nine more: quick_flights
+    steps = [h for h in heard if h[0] == "auto-tune: SafeOpt flights"]
+    assert steps == [("auto-tune: SafeOpt flights", k, 10) for k in range(11)]
+    assert heard[-1] == ("auto-tune: landscape", 50, 50)
+    assert [img.label for img in lessons._images] == ["safe_set", "flights"]
+    expect(page.get_by_text(LIVE_FIGURE)).to_have_count(0)
+    screenshot(page, "auto-tune-my-vehicle.png")
+    page.get_by_label("with my vehicle").uncheck()
+    page.get_by_label("quick run (short flights)").uncheck()
+    tab(page, "Vehicle")
+    page.get_by_role("button", name="Detach").click()
+    wait_until(lambda: s.flight.payloads == (), 30, "the clamp to be dropped")
+
+
 def test_two_browsers_fly_independently(
     browser: Browser, app: LabApp, context: BrowserContext
 ) -> None:
