@@ -3,6 +3,7 @@
 l1lab run SCENARIO_FILE_OR_NAME [--json PATH] [--csv PATH] [--controller FILE.py:ClassName]
 l1lab list
 l1lab serve [--host 127.0.0.1] [--port 8080] [--lesson NAME] [--presenter] [--controllers DIR]
+            [--allow-origin URL] [--max-browsers N]
 l1lab new-controller NAME
 l1lab check FILE.py [--quick] [--out DIR]
 l1lab bench [--repeats N]
@@ -27,6 +28,7 @@ from rich.console import Console
 from rich.table import Table
 from threadpoolctl import threadpool_limits
 
+from lab.app.gate import DEFAULT_MAX_BROWSERS
 from lab.control.plugins import ControllerError
 from lab.model.errors import InputFileError, ParameterError
 from lab.output import Outputs, check_folder, json_text, replace_folder
@@ -228,7 +230,15 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         console.print(f"controllers from {terminal(opts.controllers)}: {shown}")
     from lab.app.server import serve
 
-    serve(host=opts.host, port=opts.port, lesson=opts.lesson, presenter=opts.presenter)
+    door = {} if opts.max_browsers is None else {"max_browsers": opts.max_browsers}
+    serve(
+        host=opts.host,
+        port=opts.port,
+        lesson=opts.lesson,
+        presenter=opts.presenter,
+        allowed_origins=tuple(opts.allow_origin),
+        **door,
+    )
     return 0
 
 
@@ -362,7 +372,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--lesson", metavar="NAME", help="preselect a lesson in every browser (see 'l1lab list')"
     )
     srv.add_argument(
-        "--presenter", action="store_true", help="every browser follows one shared flight"
+        "--presenter",
+        action="store_true",
+        help="one shared flight, presented from the browser on this machine; the others follow",
+    )
+    srv.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="also accept browsers whose page comes from this origin, e.g. "
+        "http://lab.school.edu:8080 (repeatable; the lab's own address is always accepted)",
+    )
+    srv.add_argument(
+        "--max-browsers",
+        metavar="N",
+        help="browsers served at once; past it a page says the lab is full "
+        f"(default {DEFAULT_MAX_BROWSERS})",
     )
     srv.add_argument(
         "--controllers",

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lab.analysis.l1_closed_loop import VelocityL1Params
+from lab.app.gate import parse_max_browsers, parse_origin
 from lab.control.architectures import L1Config
 from lab.control.l1 import L1AxisParams, pack_l1_axis
 from lab.control.onboard import OnboardParams
@@ -26,8 +28,8 @@ from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.schema.airframe import load_airframe
 from lab.sim.events import Push
-from lab.sim.reference import Steps, Waypoints
-from lab.sim.scenario import Rates, Scenario
+from lab.sim.reference import Hold, Steps, Waypoints
+from lab.sim.scenario import FlightVolume, Rates, Scenario
 from lab.sim.scenario_file import load_scenario, scenario_from_text
 from lab.sim.sensors import SensorParams
 
@@ -162,6 +164,8 @@ AT = (
 SAFE = "[safety]\nmax_cost_over_seed = 1.35\n"
 L1B = 'name = "b"\ntitle = "B"\nexperiment = "l1-basics"\nduration = 8.0\n'
 ILC = 'name = "i"\ntitle = "I"\nexperiment = "ilc"\n'
+SHARED = 'name = "s"\ntitle = "S"\nexperiment = "shared-trajectory"\n'
+NOMINAL = '[[fleet]]\nname = "nominal"\n'
 DEEP = "duration = 1.0\nx = " + "{a = " * 1000 + "1" + "}" * 1000 + "\n"
 
 
@@ -235,6 +239,11 @@ CASES = {
         "l1.filter_order",
         "1 and 3",
     ),
+    "analysis-bound-negative": (
+        lambda: VelocityL1Params(A=((1.0,), (1.0, 1.0)), L=-0.1),
+        "L",
+        "a bound must be a finite number >= 0",
+    ),
     "l1-architecture-unknown": (lambda: L1Config("torque"), "l1.architecture", "choose one of"),
     "time-step-too-large": (
         lambda: Rates(dynamics=50.0),
@@ -266,6 +275,18 @@ CASES = {
         lambda: Waypoints((0.0, 2.0, 1.0), ((0, 0, 1),) * 3),
         "reference.times",
         "increase",
+    ),
+    "reference-below-the-floor": (
+        lambda: FlightVolume().require_reachable(Hold((0.0, 0.0, -3.0))),
+        "reference",
+        "below the floor",
+    ),
+    "reference-outside-the-room": (
+        lambda: FlightVolume(xy_max=4.0).require_reachable(
+            Steps((0.0, 0.0, 1.0), (2.0,), ((5.0, 0.0, 1.0),))
+        ),
+        "reference",
+        "2 s from now it would be outside the room",
     ),
     "reference-position-nan": (
         lambda: Steps((0, 0, float("nan"))).sample(np.zeros(1)),
@@ -378,6 +399,16 @@ CASES = {
         "must be a number",
     ),
     "duration-too-long": (lambda: Scenario(duration=1e9), "duration", "<= 3600 s"),
+    "serve-origin-not-an-origin": (
+        lambda: parse_origin("lab.school.edu/page"),
+        "--allow-origin",
+        "must be an origin like http://host:8080",
+    ),
+    "serve-max-browsers-zero": (
+        lambda: parse_max_browsers(0),
+        "--max-browsers",
+        "must be a whole number of browsers >= 1",
+    ),
     "lesson-placeholder-malformed": (
         broken_lesson("# My lesson", "# My lesson: {{ mean_error_m.baseline:.2q }}"),
         "placeholder {{ mean_error_m.baseline:.2q }}",
@@ -683,6 +714,41 @@ CASES = {
         "iterations",
         "must be <= 30",
     ),
+    "shared-learn-from-not-ilc": (
+        lesson_text(SHARED + 'learn_from = "step"\n' + NOMINAL),
+        "learn_from",
+        "is a 'compare' lesson; it must be an 'ilc' lesson",
+    ),
+    "shared-learn-from-missing": (
+        lesson_text(SHARED + 'learn_from = "no-such-lesson"\n' + NOMINAL),
+        "learn_from",
+        "no such lesson",
+    ),
+    "shared-works-below-above-one": (
+        lesson_text(SHARED + "works_below = 1.5\n" + NOMINAL),
+        "works_below",
+        "must be <= 1",
+    ),
+    "shared-vehicle-cannot-hover": (
+        lesson_text(SHARED + NOMINAL + '[[fleet]]\nname = "far out"\nr_off = [0.12, 0.0, 0.0]\n'),
+        "fleet[1].r_off",
+        "this vehicle cannot hover",
+    ),
+    "shared-vehicle-no-rigid-body": (
+        lesson_text(SHARED + '[[fleet]]\nname = "flat"\ninertia_change = [-0.2, -0.2, 0.0]\n'),
+        "fleet[0].inertia_change",
+        "triangle inequality",
+    ),
+    "shared-vehicle-name-twice": (
+        lesson_text(SHARED + NOMINAL + NOMINAL),
+        "fleet[1].name",
+        "another vehicle has this name",
+    ),
+    "shared-fleet-too-large": (
+        lesson_text(SHARED + "".join(f'[[fleet]]\nname = "v{i}"\n' for i in range(41))),
+        "fleet",
+        "at most 40 fit",
+    ),
     "load-map-too-fine": (
         lesson_text('name = "l"\ntitle = "L"\nexperiment = "load-limits"\nn_points = 200001\n'),
         "n_points",
@@ -718,6 +784,14 @@ def test_bad_input_is_refused_with_name_and_reason(case):
     assert name == err.name or name in text, (case, text)
     assert words in text, (case, text)
     assert "\n" not in text, (case, "not one line", text)
+
+
+def test_an_unhoverable_vehicle_is_described_in_numbers_not_as_an_object():
+    with pytest.raises(ParameterError) as info:
+        require_hover(MassProperties.from_cg_inertia(1.2, (0.03, 0, 0), J0), load_airframe().rotor)
+    text = str(info.value)
+    assert "this vehicle cannot hover: the mass 1.2 kg is too large" in text
+    assert "MassProperties" not in text and "array(" not in text
 
 
 def test_docs_table_lists_every_case():
@@ -759,6 +833,8 @@ def test_the_sample_lesson_of_these_cases_is_valid():
         (["serve", "--controllers", "/nonexistent"], "--controllers = '/nonexistent': is not a"),
         (["run", "model", "--controller", "baseline"], "applies to scenarios, compare lessons"),
         (["run", "hover-step", "--controller", "pid"], "--controller = 'pid': unknown controller"),
+        (["serve", "--max-browsers", "0"], "--max-browsers = '0': must be >= 1"),
+        (["serve", "--allow-origin", "evil.example"], "--allow-origin = ['evil.example']: "),
     ],
 )
 def test_cli_refuses_options_that_do_not_apply(argv, words, capsys):

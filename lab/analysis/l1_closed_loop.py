@@ -74,6 +74,7 @@ import numpy as np
 
 from lab.analysis.l1_norm import L1NormResult, instability_reason, l1_norm_poly
 from lab.control.l1 import low_pass_filter, predictor
+from lab.model.errors import ParameterError
 
 __all__ = [
     "BodeSet",
@@ -266,7 +267,7 @@ class VelocityL1Params:
         for name in ("L", "L0", "r2_inf"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+                raise ParameterError(name, value, "a bound must be a finite number >= 0")
         if not math.isfinite(self.K):
             raise ValueError(f"K must be finite, got {self.K}")
 

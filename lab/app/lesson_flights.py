@@ -16,11 +16,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from lab.control.onboard import RESPONSE_FIELDS, OnboardParams
-from lab.lessons.experiments.common import window
-from lab.lessons.experiments.compare import lesson_metrics, main_notes, scenarios
 from lab.lessons.lesson_file import Lesson, plain_notes
 from lab.lessons.result import LessonResult, Table
-from lab.lessons.runner import filled
 from lab.lessons.style import label
 from lab.model.mass_properties import MassProperties
 from lab.model.pendulum import SuspendedPayload
@@ -37,6 +34,8 @@ def is_compare(lesson: Lesson) -> bool:
 
 def compare_scenarios(lesson: Lesson, quick: bool) -> dict[str, Scenario]:
     """The lesson's flights by controller (as the headless lesson flies them)."""
+    from lab.lessons.experiments.compare import scenarios  # matplotlib: on first use
+
     return scenarios(lesson, quick)  # type: ignore[return-value]
 
 
@@ -99,6 +98,10 @@ def finished_lesson(lesson: Lesson, flights: Mapping[str, Flight], quick: bool) 
         TemplateError: the lesson's text names a metric these flights did not produce (a
             sensitivity's, which only the headless run flies).
     """
+    from lab.lessons.experiments.common import window  # matplotlib: on first use
+    from lab.lessons.experiments.compare import lesson_metrics, main_notes
+    from lab.lessons.runner import filled
+
     results = {k: f.result() for k, f in flights.items()}
     t0, t1 = window(lesson, next(iter(results.values())).scenario)
     scenarios = {k: f.scenario for k, f in flights.items()}

@@ -29,13 +29,16 @@ from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 import viser
 
 from lab.resources import assets_dir
 from lab.schema.assets import read_assets
+
+if TYPE_CHECKING:  # trimesh takes a second to import: the meshes are built on first use
+    import trimesh
 
 #: the default geometry file (``assets/`` of the repository or of the installed package)
 ASSET = assets_dir() / "quadrotor.toml"
@@ -131,6 +134,8 @@ def _colored(mesh: trimesh.Trimesh, color: Sequence[int]) -> trimesh.Trimesh:
 
 def body_mesh(geom: QuadGeometry) -> trimesh.Trimesh:
     """Hull box, nose pod, arms, motors and rotor guards as one vertex-coloured mesh (F_B)."""
+    import trimesh
+
     g = geom
     parts = [_colored(trimesh.creation.box(extents=g.body_size), g.body_color)]
     nose = trimesh.creation.box(extents=g.body_nose_size)
@@ -156,6 +161,8 @@ def body_mesh(geom: QuadGeometry) -> trimesh.Trimesh:
 
 def blade_mesh(geom: QuadGeometry, color: Sequence[int]) -> trimesh.Trimesh:
     """A two-blade propeller with its hub, centred at the rotor frame origin (blades along x)."""
+    import trimesh
+
     g = geom
     blades = trimesh.creation.box(
         extents=(2.0 * g.rotors_radius, g.rotors_blade_chord, g.rotors_blade_thickness)
@@ -187,8 +194,17 @@ def _glb(kind: str, geom: QuadGeometry, color: Color | None = None) -> bytes:
     return mesh.export(file_type="glb")
 
 
+def warm_meshes(geom: QuadGeometry) -> None:
+    """Build the drawn vehicle's meshes now (trimesh), so the first browser gets them at once."""
+    _glb("body", geom)
+    _glb("blades", geom, tuple(geom.rotors_front_color))
+    _glb("blades", geom, tuple(geom.rotors_color))
+
+
 def ghost_mesh(geom: QuadGeometry, color: Sequence[int]) -> trimesh.Trimesh:
     """A one-colour vehicle (hull, arms, rotor discs) for a compared controller's ghost."""
+    import trimesh
+
     g = geom
     parts = [trimesh.creation.box(extents=g.body_size)]
     for d in ROTOR_DIRECTIONS:
@@ -274,6 +290,7 @@ class QuadScene:
             )
         #: rotor spin angles about z_B [rad]
         self.angles = np.zeros(4)
+        self._reference_at = tuple(float(v) for v in position)
 
     @property
     def node_names(self) -> tuple[str, ...]:
@@ -301,8 +318,11 @@ class QuadScene:
             handle.wxyz = spin_quaternion(float(angle))
 
     def set_reference(self, position: Sequence[float]) -> None:
-        """Move the reference sphere to r_des [m] (F_I)."""
-        self.reference.position = tuple(float(v) for v in position)
+        """Move the reference sphere to r_des [m] (F_I) (nothing is sent if it stays)."""
+        p = tuple(float(v) for v in position)
+        if p != self._reference_at:
+            self._reference_at = p
+            self.reference.position = p
 
     def update(
         self,

@@ -28,6 +28,9 @@ OPTIONS = ConfigDict(strict=False, extra="forbid", frozen=True, populate_by_name
 #: 200 times real time); the other figures are measured a fixed number of times: 1000
 #: repeats add about 4 minutes
 REPEATS_MAX = 1000
+#: most ``serve --max-browsers``: 30 browsers fly in real time on two cores (README), and
+#: each costs a flight and a display
+MAX_BROWSERS_MAX = 1000
 
 
 def _output(option: str) -> Any:
@@ -92,6 +95,16 @@ def _controllers(folder: str | None) -> str | None:
         except ParameterError as exc:
             raise refusal(exc) from None
     return folder
+
+
+def _origins(texts: list[str]) -> list[str]:
+    """Websocket origins "scheme://host[:port]", normalised (:func:`lab.app.gate.parse_origin`)."""
+    from lab.app.gate import parse_origin
+
+    try:
+        return [parse_origin(t) for t in texts]
+    except ParameterError as exc:
+        raise refusal(exc) from None
 
 
 def _new_file(name: str) -> str:
@@ -176,6 +189,21 @@ class ServeOptions(BaseModel):
         AfterValidator(_controllers),
         Field(description="offer the controller classes of DIR/*.py in every browser"),
         Doc(expects="a folder of controller files"),
+    ] = None
+    allow_origin: Annotated[
+        list[str],
+        AfterValidator(_origins),
+        Field(description="also accept browsers whose page comes from these origins"),
+        Doc(expects="origins like http://host:8080"),
+    ] = []
+    max_browsers: Annotated[
+        int | None,
+        Field(
+            ge=1,
+            le=MAX_BROWSERS_MAX,
+            description="browsers served at once; past it a page says the lab is full",
+        ),
+        Doc(why="each browser flies its own flight on the lab's cores"),
     ] = None
 
 

@@ -164,6 +164,15 @@ AirframeRef = Annotated[
 ]
 
 
+#: another lesson: one of the lessons folder by name, or the path of a lesson file
+LessonRef = Annotated[
+    str,
+    Field(min_length=1, max_length=1000),
+    AfterValidator(_plain_text),
+    Doc(expects='a lesson\'s name ("ilc") or the path of a lesson .md file'),
+]
+
+
 # ----------------------------------------------------------------- tables from dataclasses
 def attribute_docs(cls: type) -> dict[str, str]:
     """The ``Attributes:`` of a class's docstring, by name (one line each)."""

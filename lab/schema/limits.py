@@ -58,6 +58,8 @@ ANGLE_MAX = 100.0
 GRAVITY_MAX = 30.0
 
 # ------------------------------------------------------------------- lessons
+#: largest lesson file [bytes]; the lab's longest is under 10 kB
+LESSON_BYTES_MAX = 500_000
 #: flight time one lesson run may fly [s]: 50 hours. A sweep on two cores flew 1.76 s
 #: per flight-hour ("sweep-2-cores": 60 flights of 60 s): 1.5 minutes at the bound, 4.5
 #: with the cores shared (10.8 s per flight-hour on one busy core)
@@ -97,6 +99,12 @@ ILC_SETS_MAX = 10
 #: axis; at 1000 building one framework's took 3.8 s and 0.36 GB ("ilc-lifted-1000"; 19 s
 #: with the cores busy, and 79 s at 2000)
 ILC_SAMPLES_MAX = 1_000
+#: vehicles of the shared-trajectory lesson's fleet: each flies four flights of its ILC
+#: lesson's iteration (settle + duration, 26 s by default), within LESSON_FLIGHT_MAX. The
+#: whole lesson with 40 vehicles (160 flights after 20 learning flights) took 21.7 s of
+#: processor time (its 16 vehicles: 15.6 s), 111 s of wall time with the two cores shared
+#: by a load of 17-19
+FLEET_MAX = 40
 
 #: grid points per axis of the tuning contour, and in all (each a flight)
 GRID_AXIS_MAX = 50

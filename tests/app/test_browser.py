@@ -9,20 +9,30 @@ applies only a few display updates per second (docs/viser-notes.md §11).
 from __future__ import annotations
 
 import math
-import os
 import re
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
-from playwright.sync_api import BrowserContext, Locator, Page, expect
+from playwright.sync_api import BrowserContext, expect
 
 from lab.app.panels import PLOT_POINTS
 from lab.app.server import LabApp
 from lab.app.vehicle import with_mass
 from tests.app.conftest import Browser, open_lab, wait_until
+from tests.app.pages import (
+    SCREENSHOT_DIR,
+    UPLOTS_JS,
+    browser_pose,
+    chart,
+    choose,
+    ensure_playing,
+    scene_nodes,
+    screenshot,
+    slider_box,
+    tab,
+)
 from tests.tolerance import roundoff
 
 # numbers typed into the GUI or held constant: parsed to the nearest double on both sides, a
@@ -34,105 +44,6 @@ pytestmark = [
     # a closing tab still gets the display thread's updates until viser reports it gone
     pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection"),
 ]
-
-SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", Path(__file__).parent / "screenshots"))
-
-_POSE_JS = "name => { const p = window.__viserMutable.nodePoseData[name];"
-_POSE_JS += " return p ? {position: Array.from(p.position), wxyz: Array.from(p.wxyz)} : null; }"
-
-#: the browser's copy of every mounted uPlot chart: title, series labels, last values
-_UPLOTS_JS = """() => {
-  const u = window.__viserTestpoints?.uplots; if (!u) return [];
-  return Object.values(u).filter(e => e.chart).map(e => {
-    const c = e.chart;
-    return {title: c.root.querySelector('.u-title')?.textContent ?? '',
-            labels: c.series.map(s => s.label), len: c.data[0].length,
-            xmin: c.scales.x.min, xmax: c.scales.x.max,
-            last: c.data.map(d => d[d.length - 1]),
-            mean: c.data.slice(1).map(d => d.slice(-100).reduce((a, b) => a + b, 0) / 100)};
-  });
-}"""
-
-
-def browser_pose(page: Page, name: str) -> dict[str, list[float]] | None:
-    """The pose the browser has applied to scene node ``name``."""
-    return page.evaluate(_POSE_JS, name)
-
-
-def scene_nodes(page: Page) -> set[str]:
-    """Names in the browser's scene tree."""
-    return set(page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
-
-
-def chart(page: Page, title_start: str) -> dict | None:
-    """The browser's copy of the uPlot chart whose title starts with ``title_start``."""
-    for c in page.evaluate(_UPLOTS_JS):
-        if c["title"].startswith(title_start):
-            return c
-    return None
-
-
-def hide_notifications(page: Page, hidden: bool = True) -> None:
-    """Hide toasts for a screenshot (docs/viser-notes.md §10: the SwiftShader warning covers
-    the scene).
-
-    They are hidden with a style sheet, not removed: removing Mantine's nodes under React
-    crashes the page when a toast later closes ("removeChild ... not a child").
-    """
-    page.evaluate(
-        """hidden => {
-          let s = document.getElementById('l1lab-hide-toasts');
-          if (hidden && !s) {
-            s = document.createElement('style'); s.id = 'l1lab-hide-toasts';
-            s.textContent = '.mantine-Notification-root { visibility: hidden !important; }';
-            document.head.appendChild(s);
-          } else if (!hidden && s) { s.remove(); }
-        }""",
-        hidden,
-    )
-
-
-def tab(page: Page, name: str) -> None:
-    """Show a tab (content in an inactive tab cannot be clicked: docs/viser-notes.md §9).
-
-    The page is brought to the front first: a background browser tab stops rendering, and
-    viser applies its messages in the render loop (docs/viser-notes.md §11).
-    """
-    page.bring_to_front()
-    page.get_by_role("tab", name=name, exact=True).click()
-
-
-def choose(page: Page, label: str, option: str) -> None:
-    """Pick ``option`` in the viser dropdown labelled ``label`` (a Mantine Select)."""
-    page.get_by_label(label, exact=True).click()
-    page.get_by_role("option", name=option, exact=True).click()
-
-
-def slider_input(page: Page, label: str) -> Locator:
-    """The text box that goes with the slider labelled exactly ``label``."""
-    lab = page.locator("label").filter(has_text=re.compile(rf"^{re.escape(label)}$"))
-    uuid = lab.first.get_attribute("for")
-    return page.locator(f"[id='{uuid}'] + div input")
-
-
-def screenshot(page: Page, name: str) -> Path:
-    """Save a full-page screenshot into SCREENSHOT_DIR (kept by CI)."""
-    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
-    path = SCREENSHOT_DIR / name
-    page.bring_to_front()
-    hide_notifications(page)
-    try:
-        page.screenshot(path=str(path))
-    finally:
-        hide_notifications(page, hidden=False)
-    return path
-
-
-def ensure_playing(b: Browser) -> None:
-    if not b.session.playing:
-        tab(b.page, "Fly")
-        b.page.get_by_role("button", name="Play").click()
-        wait_until(lambda: b.session.playing, 30, "the lab to play")
 
 
 # ---------------------------------------------------------------------------------- tests
@@ -176,26 +87,27 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
         expect(page.get_by_label(label, exact=True)).to_be_visible()
     tab(page, "Vehicle")
     expect(page.locator("label").filter(has_text=re.compile(r"^mass \[kg\]$"))).to_be_visible()
-    expect(page.get_by_label("Jzz [1e-3 kg m^2]")).to_have_value("4.8")
-    for name in ("Apply inertia", "Attach payload", "Detach"):
+    expect(slider_box(page, "I3 [1e-3 kg m^2]")).to_have_value("4.8")
+    for name in ("Attach payload", "Detach"):
         expect(page.get_by_role("button", name=name, exact=True)).to_be_visible()
     expect(page.get_by_text("hover is feasible").first).to_be_visible()
     page.get_by_text("Response to commands (estimates)").click()  # a folder, closed at first
-    expect(slider_input(page, "command delay [s]")).to_have_value("0.1")
-    expect(slider_input(page, "tilt lag [s]")).to_have_value("0.05")
+    expect(slider_box(page, "command delay [s]")).to_have_value("0.1")
+    expect(slider_box(page, "tilt lag [s]")).to_have_value("0.05")
     tab(page, "L1")
-    expect(page.get_by_label("omega_c [rad/s]")).to_have_value("1.8")
-    expect(page.get_by_label("predictor pole m [1/s]")).to_have_value("2.1")
+    expect(slider_box(page, "omega_c [rad/s]")).to_have_value("1.8")
+    expect(slider_box(page, "predictor pole m [1/s]")).to_have_value("2.1")
     expect(page.get_by_role("button", name="Thesis defaults")).to_be_visible()
     tab(page, "Lesson")
     expect(page.get_by_label("lesson", exact=True)).to_be_visible()
     expect(page.get_by_role("button", name="Run lesson")).to_be_visible()
-    # the plots: six charts on a fixed 10 s window relative to now (docs/viser-notes.md §7)
+    # the plots: seven charts on a fixed 10 s window relative to now (docs/viser-notes.md §7, §8)
     tab(page, "Plots")
-    wait_until(lambda: len(page.evaluate(_UPLOTS_JS)) >= 6, 60, "six uPlot charts mounted")
-    charts = page.evaluate(_UPLOTS_JS)
+    wait_until(lambda: len(page.evaluate(UPLOTS_JS)) >= 7, 60, "seven uPlot charts mounted")
+    charts = page.evaluate(UPLOTS_JS)
     titles = {c["title"] for c in charts}
-    for t in ("x: position", "y: position", "z: position", "sigma_hat", "u per axis", "rotor"):
+    for t in ("x: position", "y: position", "z: position", "sigma_hat", "u per axis", "rotor",
+              "commands"):  # fmt: skip
         assert any(title.startswith(t) for title in titles), (t, titles)
     for c in charts:
         assert c["len"] == PLOT_POINTS
@@ -222,9 +134,7 @@ def test_mass_slider_changes_the_flight(browser: Browser) -> None:
     wait_until(lambda: chart(page, "rotor") is not None, 30, "the rotor-force chart")
     assert chart(page, "rotor")["last"][1] < 1.2  # about m g / 4 = 1.05 N in hover
     tab(page, "Vehicle")
-    box = slider_input(page, "mass [kg]")
-    box.fill("0.6")
-    box.press("Enter")
+    slider_box(page, "mass [kg]").fill("0.6")
     wait_until(lambda: s.base.m == pytest.approx(0.6, **TYPED), 30, "the mass change to arrive")
     assert s.flight.truth_now().m == pytest.approx(0.6, **TYPED)
     expect(page.get_by_text(re.compile(r"m = 0\.600 kg, r_off"))).to_be_visible()
@@ -275,23 +185,22 @@ def test_impossible_values_notify_and_the_flight_continues(browser: Browser) -> 
     ensure_playing(browser)
     J_before = s.base.J.copy()
     tab(page, "Vehicle")
-    page.get_by_label("Jzz [1e-3 kg m^2]").fill("10")
-    page.get_by_role("button", name="Apply inertia").click()
+    slider_box(page, "I3 [1e-3 kg m^2]").fill("10")
     expect(page.get_by_text("triangle inequality").first).to_be_visible(timeout=30_000)
-    expect(page.get_by_text("The flight goes on unchanged").first).to_be_visible()
+    expect(page.get_by_text("Nothing changed").first).to_be_visible()
+    expect(slider_box(page, "I3 [1e-3 kg m^2]")).to_have_value("4.8")  # the box as it was
     assert np.array_equal(s.base.J, J_before)
     assert np.array_equal(s.flight.truth_now().J, J_before)
     t0 = s.flight.t
     wait_until(lambda: s.flight.t > t0 + 0.5, 30, "the flight to go on")
     assert s.flight.running
-    page.get_by_label("Jzz [1e-3 kg m^2]").fill("4.8")
     # an impossible tuning: omega_c <= 0
     tab(page, "L1")
-    page.get_by_label("omega_c [rad/s]").fill("-1")
+    slider_box(page, "omega_c [rad/s]").fill("-1")
     expect(page.get_by_text("the filter cutoff must be > 0").first).to_be_visible(timeout=30_000)
     assert s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.8, **TYPED)
-    # a possible one is applied at once, and the analysis follows
-    page.get_by_label("omega_c [rad/s]").fill("1.5")
+    # a possible one is applied, and the analysis follows
+    slider_box(page, "omega_c [rad/s]").fill("1.5")
     wait_until(
         lambda: s.l1_configs["velocity"].axes[0].omega_c == pytest.approx(1.5, **TYPED),
         30,

@@ -21,6 +21,7 @@ EXPERIMENTS = {
     "tuning-guideline": "tuning_guideline",
     "adaptation-law": "adaptation_law",
     "auto-tune": "auto_tune",
+    "shared-trajectory": "shared_trajectory",
 }
 
 
