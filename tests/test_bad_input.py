@@ -165,6 +165,12 @@ def fly(text: str):
 
 L1 = 'duration = 2.0\ncontroller = "l1_velocity"\n[l1]\n'
 TC = 'name = "t"\ntitle = "T"\nexperiment = "tuning-contour"\n[scenario]\nduration = 2.0\n'
+AT = (
+    'name = "a"\ntitle = "A"\nexperiment = "auto-tune"\n[scenario]\nduration = 2.0\n'
+    "[domain]\nomega_c = [0.5, 6.0, 0.1]\npole = [0.6, 6.0, 0.15]\n"
+    "[landscape]\nomega_c = [0.5, 6.0, 0.3]\npole = [0.6, 6.0, 0.6]\n"
+)
+SAFE = "[safety]\nmax_cost_over_seed = 1.35\n"
 L1B = 'name = "b"\ntitle = "B"\nexperiment = "l1-basics"\nduration = 8.0\n'
 ILC = 'name = "i"\ntitle = "I"\nexperiment = "ilc"\n'
 SHARED = 'name = "s"\ntitle = "S"\nexperiment = "shared-trajectory"\n'
@@ -834,6 +840,22 @@ CASES = {
         lesson_text(TC + "[grid]\nomega_c = [1.0, 2.0, 1e-6]\n"),
         "grid.omega_c",
         "at most 50 per axis",
+    ),
+    "auto-tune-no-threshold": (lesson_text(AT), "safety", "missing table [safety]"),
+    "auto-tune-threshold-not-above-the-seed": (
+        lesson_text(AT + "[safety]\nmax_cost_over_seed = 0.9\n"),
+        "safety.max_cost_over_seed",
+        "must be > 1 (the seed's own flight must be safe)",
+    ),
+    "auto-tune-domain-too-fine": (
+        lesson_text(AT.replace("[0.5, 6.0, 0.1]", "[0.5, 6.0, 0.01]") + SAFE),
+        "domain.omega_c",
+        "550 values; at most 100 per axis",
+    ),
+    "auto-tune-too-many-flights": (
+        lesson_text(AT + SAFE + "[safeopt]\nflights = 500\n"),
+        "safeopt.flights",
+        "must be <= 100",
     ),
     "l1-basics-rate-zero": (lesson_text(L1B + "rate = 0\n"), "rate", "must be > 0 Hz"),
     "l1-basics-rate-a-text": (

@@ -52,6 +52,7 @@ CONDITIONAL_NOTES: dict[str, tuple[str, ...]] = {
     "compare": ("order_differs",),
     "tuning-contour": ("edge_minimum",),
     "wind": ("expectation_fails",),
+    "auto-tune": ("unsafe", "short"),
 }
 
 #: the lessons folder of the lab (override with L1LAB_LESSONS)

@@ -457,6 +457,83 @@ class TuningContour(Common):
     scenario: Annotated[ScenarioFile, Field(description="the flight (controller l1_velocity)")]
 
 
+class TuningAxes(Table):
+    """[domain] and [landscape] of the auto-tune lesson: the tunings as [start, stop, step]."""
+
+    omega_c: Annotated[Arange, Field(description="x/y cutoff [rad/s]")]
+    pole: Annotated[Arange, Field(description="m of M(s) in x and y [1/s]")]
+
+
+class Safety(Table):
+    """[safety]: the threshold on the cost, and what a flight above it does."""
+
+    max_cost_over_seed: Annotated[
+        num("-", gt=1.0, why="the seed's own flight must be safe"),
+        Field(description="the threshold J_max as a multiple of the seed's cost J(seed)"),
+    ]
+    oscillation_m: Annotated[
+        num("m", gt=0.0),
+        Field(description='"oscillates": a position error std above this over the last half '
+              "of the window"),
+    ] = 0.05  # fmt: skip
+    saturated_fraction: Annotated[
+        num("-", gt=0.0, le=1.0),
+        Field(description='"saturates": roll or pitch at its limit for more than this share '
+              "of the window"),
+    ] = 0.05  # fmt: skip
+
+
+Flights = Annotated[
+    whole(ge=2, le=limits.SAFEOPT_FLIGHTS_MAX, why="one after another, each from the last"),
+    Field(description="SafeOpt's flights, the seed's included"),
+]
+
+
+class SafeOptTable(Table):
+    """[safeopt]: the flights and the Gaussian-process prior of J / J(seed) (docs/safeopt.md §2)."""
+
+    flights: Flights = 30
+    quick_flights: Annotated[Flights, Field(description="under --quick")] = 10
+    beta: Annotated[num("-", gt=0.0), Field(description="the bounds are mean -+ beta std")] = 3.0
+    lengthscale: Annotated[
+        list[num("-", gt=0.0)],
+        Field(min_length=2, max_length=2, description="[omega_c in rad/s, m in 1/s]: how far "
+              "apart tunings are alike"),
+        Doc(expects="two numbers > 0"),
+    ] = [0.5, 0.75]  # fmt: skip
+    signal_std: Annotated[
+        num("-", gt=0.0), Field(description="prior spread of J / J(seed) about the threshold")
+    ] = 0.4
+    noise_std: Annotated[
+        num("-", gt=0.0), Field(description="how far a flown J / J(seed) may lie off the model")
+    ] = 0.015
+    seed: Annotated[
+        list[num("-", gt=0.0)],
+        Field(min_length=2, max_length=2, description="[omega_c, m] (default: the thesis's "
+              "tuned values)"),
+        Doc(expects="[omega_c, m], two numbers > 0"),
+    ] = None  # type: ignore[assignment]  # fmt: skip
+
+
+class AutoTune(Common):
+    """experiment = "auto-tune": SafeOpt over omega_c and the pole, against the Fig. 7.10 grid."""
+
+    experiment: Literal["auto-tune"]
+    window: Window = None  # type: ignore[assignment]
+    quick_duration: QuickDuration = None  # type: ignore[assignment]
+    grid: Annotated[Grid, Field(description="the Fig. 7.10 grid, the yardstick")] = Grid()
+    domain: Annotated[TuningAxes, Field(description="SafeOpt's candidates")]
+    landscape: Annotated[
+        TuningAxes, Field(description="flown only for the figure and the threshold's meaning")
+    ]
+    safety: Safety
+    safeopt: SafeOptTable = SafeOptTable()
+    target_ratio: Annotated[
+        num("-", ge=1.0), Field(description="the target: best / grid's best at most this")
+    ] = 1.1
+    scenario: Annotated[ScenarioFile, Field(description="the flight (controller l1_velocity)")]
+
+
 class Design(Table):
     zeta: Annotated[num("-", gt=0.0), Field(description="damping ratio")]
     omega_0: Annotated[num("rad/s", gt=0.0), Field(description="natural frequency")]
@@ -683,7 +760,8 @@ FrontMatter = Annotated[
     | TuningGuideline
     | SharedTrajectory
     | Wind
-    | EstimateOrAdapt,
+    | EstimateOrAdapt
+    | AutoTune,
     Field(discriminator="experiment"),
 ]
 
@@ -693,14 +771,14 @@ EXPERIMENTS: dict[str, type[Common]] = {
     "l1-basics": L1Basics, "ilc": ILC, "tuning-contour": TuningContour,
     "adaptation-law": AdaptationLaw, "tuning-guideline": TuningGuideline,
     "shared-trajectory": SharedTrajectory, "wind": Wind,
-    "estimate-or-adapt": EstimateOrAdapt,
+    "estimate-or-adapt": EstimateOrAdapt, "auto-tune": AutoTune,
 }  # fmt: skip
 
 #: the keys of each experiment's scenario tables
 SCENARIO_TABLES = {"compare": ("scenario",), "model": ("tumble", "offset"),
                    "tuning-contour": ("scenario",), "adaptation-law": ("scenario",),
                    "tuning-guideline": ("scenario",),
-                   "estimate-or-adapt": ("scenario",)}  # fmt: skip
+                   "estimate-or-adapt": ("scenario",), "auto-tune": ("scenario",)}  # fmt: skip
 
 
 # ----------------------------------------------------------------- cross-key checks
@@ -868,7 +946,9 @@ def _check_ilc(doc: ILC, raw: dict, base: Path | None, scenarios: dict) -> None:
         _budget((key,), it, flights * (tr.settle + tr.duration))
 
 
-def _axis_values(loc: Loc, spec: list[float], count_max: int) -> np.ndarray:
+def _axis_values(
+    loc: Loc, spec: list[float], count_max: int, why: str = "each is a flight"
+) -> np.ndarray:
     start, stop, step = spec
     if step <= 0 or stop <= start:
         refuse(loc, spec, "must be [start, stop, step] with step > 0 and stop > start")
@@ -876,27 +956,45 @@ def _axis_values(loc: Loc, spec: list[float], count_max: int) -> np.ndarray:
         refuse(loc, spec, "the values must be > 0 (start > 0)")
     n = math.ceil((stop - start) / step)
     if n > count_max:
-        refuse(loc, spec, f"{n} values; at most {count_max} per axis fit (each is a flight)")
+        refuse(loc, spec, f"{n} values; at most {count_max} per axis fit ({why})")
     return arange(spec)
 
 
 def _check_tuning_contour(
     doc: TuningContour, raw: dict, base: Path | None, scenarios: dict
 ) -> None:
-    from lab.control.architectures import L1Config, default_axes
-
-    w = _axis_values(("grid", "omega_c"), doc.grid.omega_c, limits.GRID_AXIS_MAX)
-    m = _axis_values(("grid", "pole"), doc.grid.pole, limits.GRID_AXIS_MAX)
-    if len(w) * len(m) > limits.GRID_POINTS_MAX:
-        refuse(("grid",), "[grid]", f"{len(w)} x {len(m)} = {len(w) * len(m)} flights; at most "
-                f"{limits.GRID_POINTS_MAX} fit")  # fmt: skip
+    w, m = _tuning_grid("grid", doc.grid, limits.GRID_AXIS_MAX, limits.GRID_POINTS_MAX)
     beyond = 0
     lines = [(("grid", "pole"), m, w)]
     if doc.beyond is not None:
         bw = _axis_values(("beyond", "omega_c"), doc.beyond.omega_c, limits.GRID_AXIS_MAX)
         beyond = 2 * len(bw)
         lines.append((("beyond", "pole"), [doc.beyond.pole], bw))
-    T = 1.0 / scenarios["scenario"].rates.outer
+    _pack_corners(lines, scenarios["scenario"])
+    flown = (len(w) * len(m) + beyond) * doc.scenario.duration
+    _budget(("grid",), "[grid]", flown, beyond * doc.scenario.duration)
+
+
+def _tuning_grid(
+    key: str, spec: Any, axis_max: int, points_max: int, what: str = "flights"
+) -> tuple[np.ndarray, np.ndarray]:
+    """The omega_c and pole values of a ``[key]`` table of [start, stop, step] lines, within
+    ``axis_max`` values per axis and ``points_max`` ``what`` in all."""
+    why = "each is a flight" if what == "flights" else "SafeOpt's work grows with them"
+    w = _axis_values((key, "omega_c"), spec.omega_c, axis_max, why)
+    m = _axis_values((key, "pole"), spec.pole, axis_max, why)
+    if len(w) * len(m) > points_max:
+        refuse((key,), f"[{key}]", f"{len(w)} x {len(m)} = {len(w) * len(m)} {what}; at most "
+                f"{points_max} fit")  # fmt: skip
+    return w, m
+
+
+def _pack_corners(lines: list[tuple[Loc, Any, Any]], sc: Any) -> None:
+    """Build the velocity L1 at the corners of each (key, poles, cutoffs) at the outer loop's
+    rate of ``sc``: the core refuses a tuning it cannot discretise."""
+    from lab.control.architectures import L1Config, default_axes
+
+    T = 1.0 / sc.rates.outer
     axes = default_axes("velocity")
     for loc, poles, cutoffs in lines:
         for pole in (min(poles), max(poles)):
@@ -904,8 +1002,23 @@ def _check_tuning_contour(
                 xy = dataclasses.replace(axes[0], omega_c=float(wc), m=float(pole))
                 with at(loc, {"m": (), "Gamma": (), "omega_c": ()}):
                     L1Config("velocity", (xy, xy, axes[2])).pack(T)
-    flown = (len(w) * len(m) + beyond) * doc.scenario.duration
-    _budget(("grid",), "[grid]", flown, beyond * doc.scenario.duration)
+
+
+def _check_auto_tune(doc: AutoTune, raw: dict, base: Path | None, scenarios: dict) -> None:
+    grid = _tuning_grid("grid", doc.grid, limits.GRID_AXIS_MAX, limits.GRID_POINTS_MAX)
+    land = _tuning_grid("landscape", doc.landscape, limits.GRID_AXIS_MAX, limits.GRID_POINTS_MAX)
+    dom = _tuning_grid(
+        "domain", doc.domain, limits.SAFEOPT_AXIS_MAX, limits.SAFEOPT_DOMAIN_MAX, "candidates"
+    )
+    lines = [(("grid", "pole"), grid[1], grid[0]), (("landscape", "pole"), land[1], land[0]),
+             (("domain", "pole"), dom[1], dom[0])]  # fmt: skip
+    if doc.safeopt.seed is not None:
+        w0, m0 = doc.safeopt.seed
+        lines.append((("safeopt", "seed"), [m0], [w0]))
+    _pack_corners(lines, scenarios["scenario"])
+    flights = max(doc.safeopt.flights, doc.safeopt.quick_flights)
+    n = grid[0].size * grid[1].size + land[0].size * land[1].size + flights
+    _budget(("safeopt", "flights"), flights, n * doc.scenario.duration)
 
 
 def _check_tuning_guideline(
@@ -1123,4 +1236,5 @@ _CHECKS = {
     "tuning-contour": _check_tuning_contour, "adaptation-law": _check_adaptation_law,
     "tuning-guideline": _check_tuning_guideline, "shared-trajectory": _check_shared_trajectory,
     "wind": _check_wind, "estimate-or-adapt": _check_estimate_or_adapt,
+    "auto-tune": _check_auto_tune,
 }  # fmt: skip

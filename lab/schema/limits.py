@@ -123,6 +123,15 @@ FLEET_MAX = 40
 GRID_AXIS_MAX = 50
 GRID_POINTS_MAX = 400
 
+#: the auto-tune lesson: SafeOpt's flights (one after another, each from the last) and its
+#: candidate tunings, per axis and in all. A 100 x 100 domain with 100 flights took 14.4 s
+#: of SafeOpt's own algebra, peak 0.22 GB, on a bowl safe over most of the domain (the
+#: widest safe set and expander tests); 200 flights took 66 s. Its grid and landscape
+#: are bounded as the tuning contour's (GRID_AXIS_MAX, GRID_POINTS_MAX)
+SAFEOPT_FLIGHTS_MAX = 100
+SAFEOPT_AXIS_MAX = 100
+SAFEOPT_DOMAIN_MAX = 10_000
+
 #: cutoffs the tuning-guideline lesson flies (within LESSON_RECORDED_MAX), and points of
 #: its condition scan: 500 analyses in 4.7 s ("condition-scan-500")
 GUIDELINE_CUTOFFS_MAX = 20
