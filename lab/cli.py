@@ -71,10 +71,10 @@ def _option(option: str, value: str) -> Iterator[None]:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from lab.lessons.lesson_file import available_lessons, find_lesson
+    from lab.resources import find_lesson, lessons_dir
 
     opts = _checked(args)
-    if find_lesson(opts.target) is not None:
+    if find_lesson(opts.target, lessons_dir()) is not None:
         for option, given in (("--csv", opts.csv), ("--series", opts.series)):
             if given:
                 raise ParameterError(
@@ -89,6 +89,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     target = Path(opts.target)
     if not target.suffix and not target.exists() and opts.target not in available_scenarios():
+        from lab.lessons.lesson_file import available_lessons  # the lesson schemas: on use
+
         raise ParameterError(
             "run",
             opts.target,

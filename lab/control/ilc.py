@@ -41,15 +41,17 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import scipy.linalg
-from scipy.optimize import lsq_linear
 
 from lab.control.baseline import BaselineParams
 from lab.control.l1 import low_pass_filter, predictor
 from lab.model.errors import ParameterError
+
+if TYPE_CHECKING:  # python-control takes seconds to import: loaded where a model is built
+    import control
 
 PENALTIES = ("size", "slope", "curvature")
 N_AXES = 3
@@ -89,6 +91,8 @@ def l1_reference_model(
     Raises:
         ParameterError: for a non-positive or non-finite gain or an unknown filter order.
     """
+    import control
+
     for name, value in (("m", m), ("K", K), ("omega_c", omega_c)):
         _require_positive(name, value)
     if filter_order == 0:
@@ -126,6 +130,8 @@ def pd_model(
     Raises:
         ParameterError: for a non-positive or non-finite ``tau`` or ``zeta``.
     """
+    import control
+
     _require_positive("tau", tau)
     _require_positive("zeta", zeta)
     a1 = 2.0 * zeta / tau
@@ -151,6 +157,8 @@ def markov_parameters(model: control.LTI, Ts: float, N: int, delay_samples: int 
     Raises:
         ParameterError: for a MIMO or non-strictly-proper model, or bad ``Ts``, ``N``, ``d``.
     """
+    import control
+
     _require_positive("Ts", Ts)
     _require_count("N", N, minimum=1)
     _require_count("delay_samples", delay_samples, minimum=0)
@@ -597,6 +605,8 @@ class LiftedILC:
         if sv.positive_definite:
             du_box = box_qp(sv.H, sv.G @ d_hat, bound, du)
         if du_box is None:  # semidefinite (alpha = 0 with a lead-in) or no convergence
+            from scipy.optimize import lsq_linear
+
             du_box = lsq_linear(
                 sv.A_stack, sv.b_stack(d_hat), bounds=(-bound, bound), method="bvls"
             ).x
