@@ -6,10 +6,14 @@ Selectors follow viser 1.1's DOM (see docs/viser-notes.md); every wait has a dea
 from __future__ import annotations
 
 import os
+import re
+import time
 from pathlib import Path
 
 from playwright.sync_api import Locator, Page
 
+from lab.app.inputs import TYPING_PAUSE
+from lab.app.session import FlightSession
 from tests.app.conftest import Browser, row_input, wait_until
 
 SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", Path(__file__).parent / "screenshots"))
@@ -87,6 +91,51 @@ def choose(page: Page, label: str, option: str) -> None:
 def slider_box(page: Page, label: str) -> Locator:
     """The text box under the slider labelled exactly ``label`` (lab.app.inputs)."""
     return row_input(page, label, below=True)
+
+
+def slider_value(page: Page, label: str) -> float:
+    """The value the slider labelled exactly ``label`` shows."""
+    lab = page.locator("label").filter(has_text=re.compile(rf"^{re.escape(label)}$")).first
+    uuid = lab.get_attribute("for")
+    return float(page.locator(f"[id='{uuid}'] [role=slider]").get_attribute("aria-valuenow"))
+
+
+#: every notification the page shows now: title and body
+_TOASTS_JS = """() => Array.from(document.querySelectorAll('.mantine-Notification-root'))
+  .map(n => n.innerText.replace(/\\s+/g, ' ').trim())"""
+
+
+def toasts(page: Page) -> list[str]:
+    return page.evaluate(_TOASTS_JS)
+
+
+def clear_toasts(page: Page) -> None:
+    """Close every notification (their close buttons), so the next ones can be counted."""
+    for button in page.locator(".mantine-Notification-root button").all():
+        try:
+            button.click(timeout=2_000)
+        except Exception:  # closed meanwhile
+            pass
+    wait_until(lambda: not toasts(page), 30, "the notifications to close")
+
+
+def record(session: FlightSession, method: str) -> list[tuple[tuple, dict]]:
+    """The arguments (positional, keyword) of each call of a session method from now on
+    (it still runs); ``del session.<method>`` ends the recording."""
+    calls: list[tuple[tuple, dict]] = []
+    original = getattr(session, method)
+
+    def spy(*args, **kwargs):
+        calls.append((args, kwargs))
+        return original(*args, **kwargs)
+
+    setattr(session, method, spy)
+    return calls
+
+
+def settle_typing() -> None:
+    """Let a typed value's pause pass (the lab reads it then)."""
+    time.sleep(TYPING_PAUSE + 0.4)
 
 
 def screenshot(page: Page, name: str) -> Path:

@@ -15,62 +15,30 @@ import time
 
 import numpy as np
 import pytest
-from playwright.sync_api import BrowserContext, Page, expect
+from playwright.sync_api import BrowserContext, expect
 
 from lab.app.framing import camera_axes
-from lab.app.inputs import TYPING_PAUSE
 from lab.app.server import LabApp
-from lab.app.session import FlightSession
 from lab.lessons.lesson_file import load_lesson
 from tests.app.conftest import Browser, open_lab, row_input, type_like_a_person, wait_until
-from tests.app.pages import choose, ensure_playing, scene_nodes, screenshot, slider_box, tab
+from tests.app.pages import (
+    choose,
+    clear_toasts,
+    ensure_playing,
+    record,
+    scene_nodes,
+    screenshot,
+    settle_typing,
+    slider_box,
+    slider_value,
+    tab,
+    toasts,
+)
 
 pytestmark = [
     pytest.mark.browser,
     pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection"),
 ]
-
-#: every notification the page shows now: title and body
-_TOASTS_JS = """() => Array.from(document.querySelectorAll('.mantine-Notification-root'))
-  .map(n => n.innerText.replace(/\\s+/g, ' ').trim())"""
-
-
-def toasts(page: Page) -> list[str]:
-    return page.evaluate(_TOASTS_JS)
-
-
-def clear_toasts(page: Page) -> None:
-    """Close every notification (their close buttons), so the next ones can be counted."""
-    for button in page.locator(".mantine-Notification-root button").all():
-        try:
-            button.click(timeout=2_000)
-        except Exception:  # closed meanwhile
-            pass
-    wait_until(lambda: not toasts(page), 30, "the notifications to close")
-
-
-def record(session: FlightSession, method: str) -> list[object]:
-    """The values handed to a session method from now on (it still runs)."""
-    calls: list[object] = []
-    original = getattr(session, method)
-
-    def spy(*args, **kwargs):
-        calls.append(args[0] if args else kwargs)
-        return original(*args, **kwargs)
-
-    setattr(session, method, spy)
-    return calls
-
-
-def slider_value(page: Page, label: str) -> float:
-    lab = page.locator("label").filter(has_text=re.compile(rf"^{re.escape(label)}$")).first
-    uuid = lab.get_attribute("for")
-    return float(page.locator(f"[id='{uuid}'] [role=slider]").get_attribute("aria-valuenow"))
-
-
-def settle_typing() -> None:
-    """Let a typed value's pause pass (the lab reads it then)."""
-    time.sleep(TYPING_PAUSE + 0.4)
 
 
 @pytest.fixture(autouse=True)
