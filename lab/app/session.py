@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import ValidationError
 
 from lab.analysis.load_limits import mass_limits_closed_form
 from lab.app.history import History
@@ -39,6 +40,8 @@ from lab.model.errors import ParameterError
 from lab.model.mass_properties import MassProperties, RigidPayload
 from lab.model.pendulum import SuspendedPayload
 from lab.model.wind import WindParams
+from lab.schema.problems import problems_from
+from lab.schema.scenario import Wind_
 from lab.sim.events import Attach
 from lab.sim.flight import Flight
 from lab.sim.limits import (
@@ -75,6 +78,18 @@ def add_controllers(specs: Sequence[str]) -> list[str]:
 
 #: the fields of the wind a browser may change (:meth:`FlightSession.set_wind`)
 WIND_FIELDS = tuple(f.name for f in dataclasses.fields(WindParams))
+
+
+def _as_in_a_file(wind: object) -> None:
+    """Refuse a wind that a scenario file's ``[wind]`` table would refuse (same bounds, same
+    words: ``wind.speed = 60: must be <= 50 m/s (...)``)."""
+    try:
+        Wind_.model_validate(dataclasses.asdict(wind))  # type: ignore[call-overload]
+    except ValidationError as exc:
+        first = problems_from(exc, Wind_)[0]
+        raise ParameterError(f"wind.{first.key}", first.value, first.reason) from None
+
+
 #: simulation speeds offered (simulated seconds per wall-clock second)
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: length of a live flight before it restarts [s]
@@ -536,17 +551,25 @@ class FlightSession:
         """Fly in another wind from now on: the fields ``changes`` of
         :class:`~lab.model.wind.WindParams` (``speed``, ``direction``, ``turbulence``, ...)
         in every flight of the session. The gusts start again from their stationary state.
+        A wind is taken within the bounds of a scenario file's ``[wind]`` table too (speeds
+        up to :data:`~lab.schema.limits.WIND_MAX`, a turn either way), with its words.
 
         Raises:
             ParameterError: an unknown field or an impossible wind (nothing changes).
         """
-        self._replace_everywhere("wind", WIND_FIELDS, changes, source)
+        self._replace_everywhere("wind", WIND_FIELDS, changes, source, check=_as_in_a_file)
 
     def _replace_everywhere(
-        self, name: str, allowed: Sequence[str], changes: dict[str, object], source: object
+        self,
+        name: str,
+        allowed: Sequence[str],
+        changes: dict[str, object],
+        source: object,
+        check: Callable[[object], None] | None = None,
     ) -> None:
         """Replace ``changes`` in the frozen parameters ``name`` ("onboard", "wind") of every
-        flight (``Flight.set_<name>``) and of the session's own copy."""
+        flight (``Flight.set_<name>``) and of the session's own copy; ``check`` (raising
+        :class:`~lab.model.errors.ParameterError`) judges the session's new copy first."""
         for key in changes:
             if key not in allowed:
                 raise ParameterError(name, key, f"choose one of {list(allowed)}")
@@ -556,6 +579,8 @@ class FlightSession:
             # are validated before any changes
             news = [dataclasses.replace(getattr(g.scenario, name), **changes) for g in flights]
             mine = dataclasses.replace(getattr(self, name), **changes)
+            if check is not None:
+                check(mine)
             for g, new in zip(flights, news, strict=True):
                 getattr(g, f"set_{name}")(new)
             setattr(self, name, mine)

@@ -134,6 +134,16 @@ def test_the_arrow_starts_above_the_vehicle_along_the_wind():
     assert describe(np.array([0.0, 2.0, 0.1])) == "2.0 m/s towards 90 deg (up +0.1 m/s)"
 
 
+def test_a_wind_past_a_files_bounds_is_refused_with_the_files_words():
+    s = FlightSession()
+    s.set_wind(speed=3.0, direction=270.0)  # a file takes a turn either way
+    with pytest.raises(ParameterError, match=r"wind\.speed = 60.*<= 50 m/s.*hurricane"):
+        s.set_wind(speed=60.0)
+    with pytest.raises(ParameterError, match=r"wind\.direction = 400.*<= 360 deg"):
+        s.set_wind(direction=400.0)
+    assert s.wind == WindParams(speed=3.0, direction=270.0) == s.flight.scenario.wind
+
+
 @pytest.mark.browser
 # a closing tab still gets the display thread's updates until viser reports it gone
 @pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
