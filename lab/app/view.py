@@ -177,7 +177,8 @@ class ClientView:
         with self._lock:
             self.in_control = mode.in_control
             self.fly.show_mode(mode.text, mode.buttons, mode.in_control)
-            for control in (*self.vehicle.owned, *self.tuning.owned, *self.lessons.owned):
+            owned = (*self.wind.owned, *self.vehicle.owned, *self.tuning.owned, *self.lessons.owned)
+            for control in owned:
                 control.disabled = not mode.in_control  # type: ignore[attr-defined]
 
     # ------------------------------------------------------------------ actions

@@ -1,11 +1,14 @@
 """Wind in the browser: the Fly tab's wind controls and the wind drawn at the vehicle.
 
-- :class:`WindControls`: a "Wind" folder in the Fly tab with sliders for the steady wind's
-  speed [m/s] and direction [deg, where it blows towards] and the turbulence level, and a
-  line with the wind at the vehicle now. Each acts through
+- :class:`WindControls`: a "Wind" folder in the Fly tab with the steady wind's speed [m/s]
+  and direction [deg, where it blows towards] as :class:`~lab.app.inputs.LiveNumber`
+  (a slider and a text box, flown live), the turbulence level as a dropdown, and a line
+  with the wind at the vehicle now. Each acts through
   :meth:`~lab.app.session.FlightSession.set_wind` (validated by
-  :class:`~lab.model.wind.WindParams` first: an impossible wind is a notification and the
-  flight goes on in the wind it had);
+  :class:`~lab.model.wind.WindParams` and a scenario file's bounds first): an impossible
+  wind is a notification, the flight goes on in the wind it had, and the slider, the box
+  or the dropdown show that wind again. Only the flight's owner (or the presenter) changes
+  it: a follower's controls are disabled, and a change it sends anyway is refused;
 - :class:`WindArrow`: ``/wind/arrow`` in the scene (F_I), an arrow above the vehicle along
   the air's velocity at it (steady wind plus gusts), 0.1 m per m/s; hidden in calm air.
 
@@ -20,19 +23,31 @@ import math
 import numpy as np
 import viser
 
-from lab.app.controls import Actions
+from lab.app.controls import Actions, live_number
+from lab.app.inputs import set_markdown
 from lab.app.session import FlightSession, Snapshot
 from lab.model.wind import LEVELS
+from lab.schema.limits import WIND_MAX
 
 #: arrow length per m/s of wind [m/(m/s)]
 ARROW_SCALE = 0.1
 #: the arrow starts this far above the vehicle [m]
 ARROW_HEIGHT = 0.3
 ARROW_COLOR = (0, 150, 200)
-#: the sliders' ranges: speed [m/s] (past the AR.Drone's hold limit of about 4.5 m/s, to see
-#: it blown away) and direction [deg]
-SPEED_RANGE = (0.0, 8.0, 0.1)
-DIRECTION_RANGE = (-180.0, 180.0, 5.0)
+#: the speed slider [m/s]: from calm to the lab's strongest wind (a scenario file's bound)
+SPEED_RANGE = (0.0, WIND_MAX)
+SPEED_STEP = 0.1
+SPEED_HINT = (
+    f"steady wind at the flight height, 0 to {WIND_MAX:g} m/s: the lab's strongest wind, past "
+    "hurricane force (33 m/s); the thesis's vehicle holds against about 4.5 m/s (docs/wind.md §5)"
+)
+#: the direction slider [deg]: once round; typed, a turn either way (a scenario file's bound)
+DIRECTION_RANGE = (-180.0, 180.0)
+DIRECTION_STEP = 1.0
+DIRECTION_HINT = (
+    "where the wind blows towards, from +x towards +y: the slider goes once round (-180 to "
+    "180); typed, up to a turn either way (-360 to 360)"
+)
 
 
 def describe(wind: np.ndarray) -> str:
@@ -85,37 +100,42 @@ class WindControls:
         self.actions = actions
         with gui.add_folder("Wind", expand_by_default=False):
             self.now = gui.add_markdown("calm")
-            self.speed = gui.add_slider(
-                "wind speed [m/s]", *SPEED_RANGE, 0.0, hint="steady wind at the flight height"
-            )
-            self.direction = gui.add_slider(
-                "wind direction [deg]", *DIRECTION_RANGE, 0.0,
-                hint="where the wind blows towards, from +x towards +y",
+            self.speed = live_number(
+                gui, actions, "wind speed [m/s]", SPEED_RANGE, SPEED_STEP, 0.0,
+                lambda s, v: s.set_wind(actions, speed=v), lambda s: float(s.wind.speed),
+                hint=SPEED_HINT,
+            )  # fmt: skip
+            self.direction = live_number(
+                gui, actions, "wind direction [deg]", DIRECTION_RANGE, DIRECTION_STEP, 0.0,
+                lambda s, v: s.set_wind(actions, direction=v), lambda s: float(s.wind.direction),
+                hint=DIRECTION_HINT,
             )  # fmt: skip
             self.turbulence = gui.add_dropdown(
                 "turbulence", tuple(LEVELS), hint="Dryden level (docs/wind.md); needs wind > 0"
             )
-        self.speed.on_update(lambda e: self._apply(e, speed=float(self.speed.value)))
-        self.direction.on_update(lambda e: self._apply(e, direction=float(self.direction.value)))
-        # a level replaces a W20 given in numbers (a scenario's w20)
-        self.turbulence.on_update(
-            lambda e: self._apply(e, turbulence=str(self.turbulence.value), w20=None)
-        )
+        self.turbulence.on_update(self._turbulence)
+        #: the controls only the flight's owner (or the presenter) may use
+        self.owned: list[object] = [self.speed, self.direction, self.turbulence]
 
-    def _apply(self, event: viser.GuiEvent, **changes: object) -> None:
+    def _turbulence(self, event: viser.GuiEvent) -> None:
         if event.client is None:  # set from Python (sync): nothing to apply
             return
-        actions = self.actions
-        if not actions.run(lambda s: s.set_wind(actions, **changes), "wind"):
-            self.sync(actions.session)  # show the wind the flight still flies in
+        actions, level = self.actions, str(self.turbulence.value)
+
+        def change(s: FlightSession) -> None:
+            # a level replaces a W20 given in numbers (a scenario's w20)
+            s.set_wind(actions, turbulence=level, w20=None)
+
+        if not actions.run(change, f"turbulence = {level}"):
+            self.turbulence.value = actions.session.wind.turbulence  # the level still flown
 
     def show(self, snap: Snapshot) -> None:
         """The wind at the vehicle now."""
-        self.now.content = f"at the vehicle: {describe(snap.wind)}"
+        set_markdown(self.now, f"at the vehicle: {describe(snap.wind)}")
 
     def sync(self, session: FlightSession) -> None:
-        """Show the session's wind (it was changed elsewhere, or refused)."""
+        """Show the session's wind (it was changed elsewhere)."""
         w = session.wind
-        self.speed.value = float(w.speed)
-        self.direction.value = (float(w.direction) + 180.0) % 360.0 - 180.0
+        self.speed.show(float(w.speed))
+        self.direction.show(float(w.direction))
         self.turbulence.value = w.turbulence

@@ -4,6 +4,7 @@ and draw the arrow."""
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
 import math
 import re
@@ -12,21 +13,28 @@ import numpy as np
 import pytest
 from playwright.sync_api import expect
 
+from lab.app.server import LabApp
 from lab.app.session import FlightSession
 from lab.app.wind import ARROW_HEIGHT, ARROW_SCALE, arrow_points, describe
 from lab.lessons.lesson_file import load_lesson
 from lab.model.errors import ParameterError
 from lab.model.wind import WindParams
 from lab.sim.flight import Flight
-from tests.app.conftest import Browser, wait_until
+from tests.app.conftest import Browser, type_like_a_person, wait_until
 from tests.app.pages import (
     browser_pose,
     choose,
+    clear_toasts,
     ensure_playing,
+    record,
     scene_nodes,
+    settle_typing,
     slider_box,
+    slider_value,
     tab,
+    toasts,
 )
+from tests.app.virtual_browser import VirtualBrowser, wait_for
 
 RENDERED_JS = """() => { const r = window.__viserTestpoints?.rendererInfo?.render;
   return r && r.calls > 0 && r.triangles > 0; }"""
@@ -144,6 +152,66 @@ def test_a_wind_past_a_files_bounds_is_refused_with_the_files_words():
     assert s.wind == WindParams(speed=3.0, direction=270.0) == s.flight.scenario.wind
 
 
+@pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
+def test_a_refused_wind_puts_the_slider_back_and_a_follower_changes_nothing():
+    """Two browsers on one shared flight (``serve --presenter``), without Chromium: the
+    presenter's refused wind (turbulence without a steady wind) and every wind change of
+    the follower leave the flight, the slider and the dropdown as they were, and say why."""
+    app = LabApp(port=0, verbose=False, presenter=True)
+    try:
+        asyncio.run(_refused_winds(app))
+    finally:
+        app.stop()
+
+
+async def _refused_winds(app: LabApp) -> None:
+    speed = "wind speed [m/s]"
+    one, two = (VirtualBrowser(f"ws://127.0.0.1:{app.port}") for _ in range(2))
+    await one.connect()
+    await wait_for(lambda: len(app.views) == 1, 60, "the presenter's view")
+    await two.connect()
+    await wait_for(lambda: len(app.views) == 2, 60, "the follower's view")
+    presenter, follower = (app.views[i] for i in sorted(app.views))
+    await wait_for(lambda: speed in one.uuid_by_label and speed in two.uuid_by_label, 60, "GUI")
+    shared = app.shared
+
+    async def move(vb: VirtualBrowser, label: str, value: object) -> None:
+        await vb.set_value(label, value)
+        vb.gui_values[vb.uuid(label)] = value  # what the browser shows after the hand
+
+    def shows(vb: VirtualBrowser, label: str, value: object) -> bool:
+        return vb.gui_values.get(vb.uuid(label)) == value
+
+    await move(one, speed, 3.0)  # a drag: flown at once
+    await wait_for(lambda: shared.wind.speed == 3.0, 30, "the dragged wind")
+    await move(one, "turbulence", "light")
+    await wait_for(lambda: shared.wind.turbulence == "light", 30, "light turbulence")
+    flown = shared.wind
+    await move(one, speed, 0.0)  # turbulence needs a steady wind: refused
+    await wait_for(
+        lambda: any("turbulence needs a steady wind" in n for n in one.notifications),
+        30,
+        "the reason",
+    )
+    await wait_for(lambda: shows(one, speed, 3.0), 30, "the slider back at the wind flown")
+    assert presenter.wind.speed.slider.value == 3.0 and presenter.wind.speed.box.value == "3"
+    assert shared.wind == flown and shared.flight.scenario.wind == flown
+    # the follower's controls are disabled; a change it sends anyway is refused
+    assert follower.wind.speed.disabled and follower.wind.turbulence.disabled
+    await move(two, speed, 5.0)
+    await move(two, "turbulence", "moderate")
+    await wait_for(
+        lambda: any("The presenter controls this flight" in n for n in two.notifications),
+        30,
+        "the follower told why",
+    )
+    await wait_for(lambda: shows(two, speed, 3.0), 30, "the follower's slider back")
+    await wait_for(lambda: shows(two, "turbulence", "light"), 30, "the follower's level back")
+    assert shared.wind == flown and shared.flight.scenario.wind == flown
+    for vb in (one, two):
+        await vb.close()
+
+
 @pytest.mark.browser
 # a closing tab still gets the display thread's updates until viser reports it gone
 @pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
@@ -160,32 +228,43 @@ def test_the_wind_controls_fly_the_flight_and_draw_the_arrow(browser: Browser) -
     assert not arrow.visible  # calm air at first
     tab(page, "Fly")
     page.get_by_text("Wind", exact=True).click()  # a folder, closed at first
+    clear_toasts(page)
+    winds = record(s, "set_wind")
     box = slider_box(page, "wind speed [m/s]")
-    box.fill("3")
-    box.press("Enter")
-    wait_until(lambda: s.flight.scenario.wind.speed == 3.0, 30, "the wind to arrive")
+    type_like_a_person(box, "3.0")  # read once typing pauses, never "3." on its way
+    wait_until(lambda: winds, 30, "the typed wind")
+    settle_typing()
+    assert [kw for _, kw in winds] == [{"speed": 3.0}] and s.flight.scenario.wind.speed == 3.0
+    expect(box).to_have_value("3", timeout=30_000)
     expect(page.get_by_text(re.compile(r"at the vehicle: 3\.0 m/s towards 0 deg"))).to_be_visible(
         timeout=30_000
     )
     wait_until(lambda: arrow_along(page, [3.0, 0.0, 0.0]), 30, "the browser to draw the arrow")
     # the vehicle leans into the wind (towards -x): nose up, a negative pitch
     wait_until(lambda: s.flight.x[4] < -0.05, 30, "the vehicle to lean into the wind")
-    turn = slider_box(page, "wind direction [deg]")
-    turn.fill("90")
-    turn.press("Enter")
+    type_like_a_person(slider_box(page, "wind direction [deg]"), "90")
     wait_until(lambda: s.flight.scenario.wind.direction == 90.0, 30, "the direction to arrive")
     wait_until(lambda: arrow_along(page, [0.0, 3.0, 0.0]), 30, "the arrow to turn to +y")
     choose(page, "turbulence", "light")
     wait_until(lambda: s.flight.scenario.wind.turbulence == "light", 30, "the turbulence")
-    box.fill("0")
-    box.press("Enter")  # turbulence without a steady wind: refused, the flight goes on
+    flown = s.flight.scenario.wind
+    clear_toasts(page)
+    type_like_a_person(box, "0")  # turbulence without a steady wind: refused
     expect(page.get_by_text("turbulence needs a steady wind").first).to_be_visible(timeout=30_000)
-    assert s.flight.scenario.wind.speed == 3.0
-    wait_until(lambda: box.input_value() == "3", 30, "the slider to show the wind flown")
+    expect(box).to_have_value("3", timeout=30_000)
+    settle_typing()
+    assert len(winds) == 4 and s.flight.scenario.wind == flown == s.wind  # tried, refused
+    assert slider_value(page, "wind speed [m/s]") == 3.0
+    assert [t for t in toasts(page) if "Not applied: wind speed [m/s] = 0" in t]
+    expect(page.get_by_text(re.compile(r"at the vehicle: \d\.\d m/s towards"))).to_be_visible()
+    del s.set_wind
     choose(page, "turbulence", "none")
     wait_until(lambda: s.flight.scenario.wind.turbulence == "none", 30, "calm gusts")
     box.fill("0")
-    box.press("Enter")
     wait_until(lambda: s.flight.scenario.wind.calm, 30, "calm air again")
     wait_until(lambda: not browser_arrow(page)["shown"], 30, "the browser to hide the arrow")
     assert math.isclose(float(np.linalg.norm(wind_now(s))), 0.0)
+    choose(page, "turbulence", "light")  # in calm air: refused, the dropdown put back
+    expect(page.get_by_text("turbulence needs a steady wind").first).to_be_visible(timeout=30_000)
+    expect(page.get_by_label("turbulence", exact=True)).to_have_value("none", timeout=30_000)
+    assert s.flight.scenario.wind.calm
