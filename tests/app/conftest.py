@@ -40,6 +40,9 @@ VIEWPORT = {"width": 1440, "height": 900}
 #: generous deadlines: the 2-core machine is shared and SwiftShader is slow [s]
 #: (docs/viser-notes.md §11, §13)
 STARTUP_TIMEOUT = 90.0
+#: true once the page's renderer has drawn the scene (viser's test points)
+RENDERED_JS = """() => { const r = window.__viserTestpoints?.rendererInfo?.render;
+  return r && r.calls > 0 && r.triangles > 0; }"""
 
 
 def wait_until(predicate: Callable[[], object], timeout: float, what: str) -> None:
@@ -109,8 +112,10 @@ def open_lab(context: BrowserContext, app: LabApp, page: Page | None = None) -> 
     """Open the lab in ``page`` (default a new tab) and wait until it is fully drawn.
 
     Ready means: the scene replay has the vehicle and its overlays (docs/viser-notes.md §3: the
-    server registers a browser only after its first camera message) and the server has
-    built the browser's view.
+    server registers a browser only after its first camera message), the server has built
+    the browser's view, and the page has rendered the scene once. A page takes input in its
+    render loop (docs/viser-notes.md §11): until SwiftShader has drawn the first frame, which
+    on a busy machine can take many seconds, a click waits for it and runs out of time.
     """
     before = set(app.views)
     pg = page if page is not None else context.new_page()
@@ -125,6 +130,8 @@ def open_lab(context: BrowserContext, app: LabApp, page: Page | None = None) -> 
     )
     wait_until(lambda: set(app.views) - before, STARTUP_TIMEOUT, "the browser's view")
     (client_id,) = set(app.views) - before
+    pg.bring_to_front()  # a page in the background does not render
+    pg.wait_for_function(RENDERED_JS, timeout=STARTUP_TIMEOUT * 1000)
     return Browser(pg, client_id, app)
 
 

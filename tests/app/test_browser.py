@@ -20,7 +20,7 @@ from playwright.sync_api import BrowserContext, expect
 from lab.app.panels import PLOT_POINTS
 from lab.app.server import LabApp
 from lab.app.vehicle import with_mass
-from tests.app.conftest import Browser, open_lab, wait_until
+from tests.app.conftest import RENDERED_JS, Browser, open_lab, wait_until
 from tests.app.pages import (
     SCREENSHOT_DIR,
     UPLOTS_JS,
@@ -51,11 +51,7 @@ def test_page_loads_and_scene_draws(browser: Browser, app: LabApp) -> None:
     page = browser.page
     for name in ("Fly", "Vehicle", "L1", "Lesson", "Plots", "Analysis"):
         expect(page.get_by_role("tab", name=name, exact=True)).to_be_visible()
-    page.wait_for_function(
-        "() => { const r = window.__viserTestpoints?.rendererInfo?.render;"
-        " return r && r.calls > 0 && r.triangles > 0; }",
-        timeout=60_000,
-    )
+    page.wait_for_function(RENDERED_JS, timeout=60_000)
     missing = set(app.node_names()) - scene_nodes(page)
     assert not missing, f"scene nodes missing in the browser: {sorted(missing)}"
     types = page.evaluate(

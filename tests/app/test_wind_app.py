@@ -20,7 +20,7 @@ from lab.lessons.lesson_file import load_lesson
 from lab.model.errors import ParameterError
 from lab.model.wind import WindParams
 from lab.sim.flight import Flight
-from tests.app.conftest import Browser, type_like_a_person, wait_until
+from tests.app.conftest import RENDERED_JS, Browser, type_like_a_person, wait_until
 from tests.app.pages import (
     browser_pose,
     choose,
@@ -36,8 +36,6 @@ from tests.app.pages import (
 )
 from tests.app.virtual_browser import VirtualBrowser, wait_for
 
-RENDERED_JS = """() => { const r = window.__viserTestpoints?.rendererInfo?.render;
-  return r && r.calls > 0 && r.triangles > 0; }"""
 _ARROW_JS = """() => { const n = window.__viserSceneTree.getState()['/wind/arrow'];
   return n ? {shown: n.effectiveVisibility, points: Array.from(n.message.props.points)} : null; }"""
 
