@@ -65,6 +65,10 @@ PAGE_SETTLE = 3.0
 #: stand still (four orientations per browser and frame were a fifth of the display
 #: thread's work with 30 browsers)
 SPIN_BROWSERS = 8
+#: past :data:`SPIN_BROWSERS` browsers the plots, trails and text are redrawn half as often
+#: (5 Hz; the vehicle still moves at DISPLAY_HZ): with 30 browsers they were most of the
+#: display thread's work, and the server used a whole core
+CROWD_PLOT_EVERY = 2 * PLOT_EVERY
 
 
 install_viser_speedup()
@@ -358,9 +362,10 @@ class LabApp:
                     s.advance(elapsed, now)
                 except Exception as exc:  # one flight's failure must not stop the others
                     self._failed(s, "The flight failed", exc)
+            every = PLOT_EVERY if len(views) <= SPIN_BROWSERS else CROWD_PLOT_EVERY
             for view in views:
                 # browsers take turns at the slower redraw, so that no tick carries them all
-                plot = (self.frames + view.client.client_id) % PLOT_EVERY == 0
+                plot = (self.frames + view.client.client_id) % every == 0
                 try:
                     with wakeups.frame(view.client):
                         view.refresh(self.frames, plot)
