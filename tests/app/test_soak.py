@@ -56,7 +56,8 @@ async def wave(lab: LabApp, k: int) -> list[str]:
     for vb in browsers:
         await vb.connect()
     deadline = time.monotonic() + 60
-    while not all("mass [kg]" in vb.uuid_by_label for vb in browsers):
+    used = ("mass [kg]", "controller", "Attach payload", "Push")  # the page's GUI comes in parts
+    while not all(label in vb.uuid_by_label for vb in browsers for label in used):
         if time.monotonic() > deadline:
             raise AssertionError("browsers did not get their GUI")
         await asyncio.sleep(0.05)
