@@ -12,6 +12,7 @@
 #                     link, CLI processes or slow runs
 #   make test-floors  every test in a second environment at pyproject.toml's lowest versions
 #   make lint         ruff and the type checker (mypy, configured in pyproject.toml)
+#   make warm         compile the lab's code into the compile cache, a group per core
 #   make lock         re-resolve constraints.txt from pyproject.toml's ranges
 PYTHON ?= python3
 VENV   := .venv
@@ -29,7 +30,7 @@ PYTEST  := -m pytest -n $(WORKERS) --dist loadfile
 CORE    := tests/model tests/sim tests/control tests/analysis tests/estimation tests/test_api.py \
            tests/test_layers.py tests/test_style.py tests/test_types.py tests/test_text.py
 
-.PHONY: serve test test-all test-core test-floors lint format bench chromium lock clean docs
+.PHONY: serve test test-all test-core test-floors lint format bench chromium lock clean docs warm
 
 # --no-compile: Python compiles a module when it is first imported instead of pip compiling
 # every installed module first (measured: a new venv in 48 s instead of 101 s)
@@ -46,18 +47,22 @@ serve: $(STAMP)
 chromium:
 	@bash scripts/ensure-chromium
 
+# lint and warm side by side: the type checker on one core while the compiler fills the
+# cache on the others, so that no test worker or process a test starts compiles it again
 test: $(STAMP) chromium
-	$(BIN)/ruff check lab tests benchmarks
-	$(BIN)/ruff format --check lab tests benchmarks
-	$(BIN)/mypy
+	$(MAKE) --no-print-directory -j2 lint warm
 	$(BIN)/python $(PYTEST) -m "not slow"
 	$(BIN)/l1lab bench --quick --json bench-quick.json
 
 test-all: test
 	$(BIN)/python $(PYTEST) -m slow
 
-test-core: $(STAMP)
+test-core: warm
 	$(BIN)/python $(PYTEST) -m "not slow" $(CORE)
+
+# compile the lab's code into the compile cache (l1lab warm), every group on its own core
+warm: $(STAMP)
+	$(BIN)/l1lab warm
 
 test-floors: chromium
 	@$(PYTHON) scripts/check-lock $(LOCK)

@@ -10,6 +10,7 @@ l1lab check FILE.py [--exercise NAME] [--quick] [--out DIR]
 l1lab grade DIR --exercise NAME [--gradescope PATH] [--jobs N]   (lab.cli_course)
 l1lab new-exercise NAME [--file FILE.py]
 l1lab bench [--repeats N]
+l1lab warm [--workers N]
 l1lab vehicle --crazyflie udp://HOST:PORT [--airframe NAME_OR_FILE] [--scenario FILE_OR_NAME]
               [--duration S] [--delay S] [--hold-events]
 l1lab fly SCENARIO --link URI [--controller FILE.py:ClassName] [--mocap KIND://HOST[/BODY]]
@@ -324,6 +325,22 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_warm(args: argparse.Namespace) -> int:
+    from lab import NUMBA_CACHE_DIR
+    from lab.sim.warm import warm
+
+    opts = _checked(args)
+    done = warm(opts.workers)
+    for w in done:
+        what = f"compiled {w.compiled} signatures" if w.compiled else "loaded from the cache"
+        console.print(f"{w.group:<10} {w.seconds:6.1f} s  {what}")
+    if not done:
+        console.print("NUMBA_DISABLE_JIT=1: nothing is compiled")
+    elif NUMBA_CACHE_DIR:
+        console.print(f"cache: {terminal(str(NUMBA_CACHE_DIR))}")
+    return 0
+
+
 def _cmd_new_controller(args: argparse.Namespace) -> int:
     from lab.control.exercise import template
 
@@ -415,6 +432,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="a short run (CI)")
     bench.add_argument("--json", metavar="PATH")
     bench.set_defaults(func=_cmd_bench)
+    warm = sub.add_parser(
+        "warm", help="compile the lab's code once (after an install, before a class or a run)"
+    )
+    warm.add_argument("--workers", default=None, metavar="N", help="default: one a core")
+    warm.set_defaults(func=_cmd_warm)
     from lab.link.flying import add_parsers as add_link_commands
 
     add_link_commands(sub, _isolation_arguments, _cmd_vehicle, _cmd_fly)

@@ -1108,6 +1108,8 @@ CASES = {
     ),
     "bench-repeats-zero": (cli_options("bench", repeats="0"), "--repeats", "must be >= 1"),
     "bench-repeats-negative": (cli_options("bench", repeats="-3"), "--repeats", "must be >= 1"),
+    "warm-workers-zero": (cli_options("warm", workers="0"), "--workers", "must be >= 1"),
+    "warm-workers-text": (cli_options("warm", workers="all"), "--workers", "whole number"),
     "serve-host-absent": (
         cli_options("serve", host="10.254.254.254"),
         "--host",

@@ -71,8 +71,10 @@ def test_mypy_checks_lab_in_lint_and_before_the_tests():
     assert mypy["check_untyped_defs"] is True
     assert mypy["warn_unused_ignores"] is True
     make = (ROOT / "Makefile").read_text()
-    for target in ("lint", "test"):
-        recipe = make.split(f"\n{target}: ", 1)[1].split("\n\n", 1)[0]
-        assert "$(BIN)/mypy" in recipe, f"`make {target}` does not run mypy"
+    lint = make.split("\nlint: ", 1)[1].split("\n\n", 1)[0]
+    assert "$(BIN)/mypy" in lint, "`make lint` does not run mypy"
+    # `make test` runs the lint target (beside the compile cache's warm-up) before pytest
     test = make.split("\ntest: ", 1)[1].split("\n\n", 1)[0]
-    assert test.index("$(BIN)/mypy") < test.index("$(PYTEST)")
+    runs_lint = re.search(r"^\t\$\(MAKE\) .*\blint\b", test, re.M)
+    assert runs_lint, "`make test` does not run `make lint`"
+    assert runs_lint.start() < test.index("$(PYTEST)")

@@ -10,7 +10,9 @@
   :func:`lab.exercises.core.grade_file` (its parts in a child process of its own, within
   the time and memory limits), ``jobs`` at once (threads, each driving its children: the
   work is in the children, over the cores), or one a Dask worker with ``--scheduler`` (a
-  large class on a cluster whose machines see the folder at the same path);
+  large class on a cluster whose machines see the folder at the same path); locally the
+  compile cache is filled first (:func:`lab.sim.warm.ensure_warm`), so that no part's time
+  limit counts the compiler;
 - **the gradebook** (:func:`gradebook_csv`): one row a submission: the student, the file,
   the score of each part, the total, the maximum and the first problem (or "all parts
   pass");
@@ -36,6 +38,7 @@ from lab.control import isolation
 from lab.exercises import exercise_module
 from lab.exercises.core import Grade, PartGrade, grade_file, parts_of
 from lab.model.errors import ParameterError
+from lab.sim.warm import ensure_warm
 
 
 @dataclass(frozen=True)
@@ -136,6 +139,10 @@ def grade_folder(
         return run_jobs(graded_or_failed, [(s, exercise, lim) for s in subs], scheduler=scheduler)
     subs = submissions(folder, exercise)
     n = jobs or max(1, os.cpu_count() or 1)
+    # each part's child loads the lab's compiled code: from a filled cache that is seconds,
+    # but on an empty one (the first grade after an install) every child would compile it
+    # within its part's time limit
+    ensure_warm(n)
     return isolation.in_parallel(lambda s: graded_or_failed(s, exercise, lim), subs, workers=n)
 
 

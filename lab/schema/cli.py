@@ -271,6 +271,17 @@ class BenchOptions(BaseModel):
     ] = None
 
 
+class WarmOptions(BaseModel):
+    """``l1lab warm``: compile the lab's code into the compile cache, on every core."""
+
+    model_config = OPTIONS
+    workers: Annotated[
+        int | None,
+        Field(ge=1, le=64, description="processes at once (default: one a core)"),
+        Doc(why="each compiles one group of the lab's code"),
+    ] = None
+
+
 class NewControllerOptions(BaseModel):
     """``l1lab new-controller NAME``: the adaptation-law exercise's template."""
 
@@ -314,6 +325,7 @@ class ListOptions(BaseModel):
 
 COMMANDS: dict[str, type[BaseModel]] = {
     "run": RunOptions, "list": ListOptions, "serve": ServeOptions, "bench": BenchOptions,
+    "warm": WarmOptions,
     "new-controller": NewControllerOptions, "check": CheckOptions,
     "vehicle": VehicleOptions, "fly": FlyOptions, "check --exercise": CheckExerciseOptions,
     "grade": GradeOptions,

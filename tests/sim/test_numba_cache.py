@@ -55,13 +55,16 @@ def _listing(folder: Path) -> dict[str, int]:
 
 
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing is compiled")
-def test_a_second_process_loads_the_loop_from_the_cache_and_writes_nothing():
+def test_a_second_process_loads_the_loop_from_the_cache_and_writes_nothing(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     first = _probe(env)  # fills the cache if this tree has never been compiled here
-    cache = Path(first["cache"])
+    # the second process reads a copy of the cache that no other process writes to (the
+    # user's cache is shared with every process running the lab, e.g. the other test worker)
+    cache = tmp_path / "l1lab" / Path(first["cache"]).name
+    shutil.copytree(first["cache"], cache)
     before = _listing(cache)
-    second = _probe(env)
-    assert second["cache"] == first["cache"]
+    second = _probe({**env, "XDG_CACHE_HOME": str(tmp_path)})
+    assert second["cache"] == str(cache)
     assert second["misses"] == 0, "the second process compiled instead of loading the cache"
     assert second["hits"] > 0
     assert _listing(cache) == before, "the cache grew although the code did not change"
