@@ -51,7 +51,7 @@ chromium:
 # cache on the others, so that no test worker or process a test starts compiles it again
 test: $(STAMP) chromium
 	$(MAKE) --no-print-directory -j2 lint warm
-	$(BIN)/python $(PYTEST) -m "not slow"
+	$(BIN)/python $(PYTEST) -m "not slow" --durations=15
 	$(BIN)/l1lab bench --quick --json bench-quick.json
 
 test-all: test
