@@ -38,7 +38,7 @@ from lab.control.interface import (
     require_rate,
 )
 from lab.control.isolation import IsolatedController
-from lab.control.onboard import ONBOARD_STATE, OnboardParams
+from lab.control.onboard import ONBOARD_STATE
 from lab.control.plugins import (
     ControllerError,
     call_observe,
@@ -56,6 +56,7 @@ from lab.sim import kernel as K
 from lab.sim.command_link import empty_link, link_plan
 from lab.sim.events import Attach, Push
 from lab.sim.live_truth import LiveTruth, pulse_row
+from lab.sim.live_vehicle import OBSERVED_SAMPLES, LiveVehicle, sample_ring
 from lab.sim.reference import Reference
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -64,9 +65,6 @@ from lab.sim.wind import WindStream
 
 #: width of the signal record: the built-in controllers' 15 (and one spare) at least
 MIN_SIGNALS = 16
-#: sensor samples the flight hands an observer at most at once (the kernel's sample ring
-#: holds this many, plus the sensor's latency): a flight with an observer flies in pieces
-OBSERVED_SAMPLES = 128
 
 
 def _count_multiples(k0: int, k1: int, every: int) -> int:
@@ -97,7 +95,7 @@ def vehicle_model(sc: Scenario) -> VehicleModel:
     )
 
 
-class Flight(LiveTruth):
+class Flight(LiveTruth, LiveVehicle):
     """One flight in progress.
 
     Args:
@@ -190,6 +188,8 @@ class Flight(LiveTruth):
             onboard=sc.onboard.kernel(),
             volume=sc.volume.kernel(),
             thrust_loss_rate=sc.battery_sag / 60.0,
+            thrust_full=1.0,
+            thrust_t0=0.0,
             **link_plan(sc.onboard, self.dt, sc.seed, self.n_commands),
         )
         self.reset_state()
@@ -244,7 +244,7 @@ class Flight(LiveTruth):
 
     def _available(self) -> int:
         """The samples the off-board computer has now: up to the one the controller reads."""
-        return max(int(self.state.clock.n_samples[0]) - self.latency_samples, 0)
+        return max(int(self.state.clock.n_samples[0]) - self.latency_samples, self._sample_floor)
 
     def _samples(self, who: str) -> SensorSamples:
         """The sensor samples ``who`` has not been given yet, with the commanded forces."""
@@ -321,7 +321,7 @@ class Flight(LiveTruth):
         start = self.plan.fixed_forces if self.motors else self._start_forces()
         clock = records(K.CLOCK)
         clock["stop"] = K.STOP_RUNNING
-        meas_buf = np.zeros((self.latency_samples + OBSERVED_SAMPLES + 2, 12))
+        meas_buf = np.zeros((sample_ring(self.latency_samples), 12))
         K.sense(x, np.zeros(12), meas_buf[0])
         meas_buf[:] = meas_buf[0]
         self.state = K.FlightState(
@@ -342,6 +342,7 @@ class Flight(LiveTruth):
         self._reset_controller()
         #: the next sample to hand the controller and the observer (see _samples)
         self._delivered = {"controller": 0, "observer": 0}
+        self._sample_floor = 0
         if self.observer is not None:
             self.observer.reset(self.vehicle_model)  # type: ignore[attr-defined]  # an observer has reset(model)
         self._noise = NoiseStream(sc.sensor, sc.seed)
@@ -495,21 +496,6 @@ class Flight(LiveTruth):
         self.controller.retune(config)  # validates before anything changes
         self._sync_kernel()
         self.scenario = dataclasses.replace(self.scenario, l1=config)
-
-    def set_onboard(self, onboard: OnboardParams) -> None:
-        """Change how the vehicle answers its commands (onboard gains, command delay, lags)
-        between steps. The onboard state carries over; a changed delay refills the command
-        link with the last command sent, as does a changed jitter."""
-        kernel, sc = onboard.kernel(), self.scenario  # validated itself; pack before changing
-        steps = round(onboard.command_delay / self.dt) + 1
-        if steps != self.link_steps or onboard.command_jitter != sc.onboard.command_jitter:
-            self.link_steps = steps
-            st = self.state
-            link = empty_link(onboard.command_delay, onboard.command_jitter, self.dt, st.cmd)
-            self.state = st._replace(cmd_link=np.tile(st.cmd, (steps, 1)), **link)
-        jitter = link_plan(onboard, self.dt, sc.seed, self.n_commands)
-        self.plan = self.plan._replace(onboard=kernel, **jitter)
-        self.scenario = dataclasses.replace(sc, onboard=onboard)
 
     def set_reference(self, reference: Reference) -> None:
         """Fly a new reference from now on (its clock is the flight's clock)."""

@@ -17,7 +17,7 @@ default). Inside, on their own clocks:
 - every ``onboard_every`` steps the onboard controller turns the received commands and the
   fresh sample into rotor forces;
 - the rotor forces pass a first-order motor lag (exact for a held command), scaled by the
-  battery's thrust factor (``Plan.thrust_loss_rate``: the thrust a battery that sags over the
+  battery's thrust factor (:func:`thrust_factor`: the thrust a battery that sags over the
   flight still gives; 1 by default) and the truth is advanced by one RK4 step in the step's
   wind (pre-drawn like the noise, :class:`lab.sim.wind.WindStream`); truth vehicles switch
   at event steps (payload attached or dropped), while the controllers keep their own model.
@@ -150,9 +150,13 @@ class Plan(NamedTuple):
         link_delays: with a jitter, command n's delay at row n % len [steps]
             (:func:`lab.sim.command_link.jitter_of`).
         thrust_loss_rate: the fraction of every rotor's thrust the battery loses per second
-            of flight [1/s] (``Scenario.battery_sag`` / 60): during step k the rotors give
-            ``max(0, 1 - thrust_loss_rate k dt)`` times the force after the motor lag (0:
-            no sag, the forces as they are).
+            of flight [1/s] (``Scenario.battery_sag`` / 60).
+        thrust_full, thrust_t0: the battery's thrust factor at time ``thrust_t0`` [s] (1
+            and 0: a full battery at the start; a live change of the rate starts from the
+            factor reached, :meth:`lab.sim.live_vehicle.LiveVehicle.set_battery_sag`).
+            During step k the rotors give ``max(0, thrust_full - thrust_loss_rate (k dt -
+            thrust_t0))`` times the force after the motor lag (:func:`thrust_factor`; a
+            rate of 0 on a full battery: the forces as they are).
     """
 
     dt: float
@@ -173,6 +177,8 @@ class Plan(NamedTuple):
     link_jitter: int
     link_delays: np.ndarray
     thrust_loss_rate: float
+    thrust_full: float
+    thrust_t0: float
 
 
 class FlightState(NamedTuple):
@@ -298,12 +304,19 @@ def place_bob(x: np.ndarray, P: np.record) -> None:
 
 
 @njit(cache=True, inline="always")
-def battery_factor(thrust_loss_rate: float, t: float) -> float:
-    """The fraction of its thrust a rotor still gives at time ``t`` [s] of a flight whose
-    battery loses ``thrust_loss_rate`` of it per second [1/s]: ``max(0, 1 - rate t)`` (an
-    empty battery gives none)."""
-    f = 1.0 - thrust_loss_rate * t
+def thrust_factor(full: float, thrust_loss_rate: float, t0: float, t: float) -> float:
+    """The fraction of its thrust a rotor still gives at time ``t`` [s] on a battery that
+    gave ``full`` of it at time ``t0`` [s] and loses ``thrust_loss_rate`` of it per second
+    [1/s] since: ``max(0, full - rate (t - t0))`` (an empty battery gives none)."""
+    f = full - thrust_loss_rate * (t - t0)
     return f if f > 0.0 else 0.0
+
+
+@njit(cache=True)
+def battery_factor(thrust_loss_rate: float, t: float) -> float:
+    """:func:`thrust_factor` of a flight that started on a full battery:
+    ``max(0, 1 - rate t)``."""
+    return thrust_factor(1.0, thrust_loss_rate, 0.0, t)
 
 
 @njit(cache=True, inline="always")
@@ -370,7 +383,8 @@ def advance(
     work = np.zeros((6, x.shape[0]))
     ext_B = np.zeros(6)
     wind_k = np.zeros(3)  # the step's wind (stays zero in calm air)
-    sag_rate = plan.thrust_loss_rate
+    sag_rate, sag_full, sag_t0 = plan.thrust_loss_rate, plan.thrust_full, plan.thrust_t0
+    sagging = sag_rate > 0.0 or sag_full != 1.0  # else the forces as they are
     jitter = plan.link_jitter > 0
     link_delays = plan.link_delays
     n_delays = link_delays.shape[0]
@@ -468,10 +482,10 @@ def advance(
                 log_meas[n_log, c] = meas_buf[newest, c]
             for c in range(REF_SIZE):
                 log_ref[n_log, c] = ref[i, c]
-            sag = battery_factor(sag_rate, k * dt) if sag_rate > 0.0 else 1.0
+            sag = thrust_factor(sag_full, sag_rate, sag_t0, k * dt) if sagging else 1.0
             for c in range(4):
                 log_cmd[n_log, c] = cmd[c]
-                log_forces[n_log, c] = F_act[c] * sag if sag_rate > 0.0 else F_act[c]
+                log_forces[n_log, c] = F_act[c] * sag if sagging else F_act[c]
             for c in range(n_sig):
                 log_sig[n_log, c] = sig[c]
             n_log += 1
@@ -496,8 +510,8 @@ def advance(
         if windy:
             for c in range(3):
                 wind_k[c] = wind[i, c]
-        if sag_rate > 0.0:  # the battery's sag, held over the step
-            sag = battery_factor(sag_rate, k * dt)
+        if sagging:  # the battery's sag, held over the step
+            sag = thrust_factor(sag_full, sag_rate, sag_t0, k * dt)
             for r in range(4):
                 F_thrust[r] = F_act[r] * sag
             rk4_inline(x, F_thrust, P, ext_B, wind_k, dt, work)

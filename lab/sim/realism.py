@@ -8,9 +8,11 @@ the sources and is checked against it (tests/test_realism_docs.py). A range deri
 the lab's own loops (the tilt and climb lags: a published response time, turned into the
 lag that gives it) is pinned by a test that flies the lab's loop at its ends.
 
-:func:`with_realism` sets knobs on a :class:`~lab.sim.scenario.Scenario`;
-:func:`outside_published` says which values lie outside their published range (the
-``sim-to-real`` exercise refuses them).
+:func:`with_realism` sets knobs on a :class:`~lab.sim.scenario.Scenario` and
+:func:`knob_value` reads one; :func:`check_knob` refuses a value its parameter cannot take,
+by the bound declared on the parameter's field; :func:`outside_published` says which values
+lie outside their published range (the ``sim-to-real`` exercise refuses them);
+:func:`live_span` is the span the browser's Vehicle tab offers for a knob.
 """
 
 from __future__ import annotations
@@ -19,8 +21,13 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from lab.control.onboard import OnboardParams
+from lab.model.airframe import Rotor
+from lab.model.bounds import Bound, bounds_of
 from lab.model.errors import ParameterError
+from lab.schema.airframe import load_airframe
 from lab.sim.scenario import Scenario
+from lab.sim.sensors import SensorParams
 
 
 @dataclass(frozen=True)
@@ -124,3 +131,53 @@ def with_realism(scenario: Scenario, values: dict[str, float]) -> Scenario:
         rotor = dataclasses.replace(sc.airframe.rotor, motor_tau=vehicle.pop("motor_tau"))
         sc = dataclasses.replace(sc, airframe=dataclasses.replace(sc.airframe, rotor=rotor))
     return dataclasses.replace(sc, **vehicle) if vehicle else sc
+
+
+#: the parameter dataclass whose field each table's knobs are (the bounds live there)
+_OWNERS: dict[str, Any] = {"onboard": OnboardParams, "sensor": SensorParams, "vehicle": Scenario}
+
+
+def knob_bound(key: str) -> Bound:
+    """The bound and unit declared on the field of knob ``key`` (``vehicle.motor_tau`` is
+    the rotor's, :class:`~lab.model.airframe.Rotor`)."""
+    if key not in REALISM_RANGES:
+        raise ParameterError("knob", key, f"not a realism knob; choose from {list(REALISM_RANGES)}")
+    table, _, name = key.partition(".")
+    return bounds_of(Rotor if key == "vehicle.motor_tau" else _OWNERS[table])[name]
+
+
+def check_knob(key: str, value: float, file: bool = False) -> None:
+    """Refuse a ``value`` knob ``key`` cannot take, with its key, bound and unit
+    (``vehicle.battery_sag = -0.1: must be >= 0 1/min (0: no sag)``); ``file``: also past
+    what a scenario file may ask for (the bound's input limits, the browser's too).
+
+    Raises:
+        ParameterError: the value is impossible (or past a file's limit).
+    """
+    bound = knob_bound(key)
+    why = (bound.for_input() if file else bound).refusal(value)
+    if why is not None:
+        raise ParameterError(key, value, why)
+
+
+def knob_value(scenario: Scenario, key: str) -> float:
+    """The value of knob ``key`` in ``scenario`` (the inverse of :func:`with_realism`)."""
+    knob_bound(key)  # a known knob
+    table, _, name = key.partition(".")
+    if key == "vehicle.motor_tau":
+        return float(scenario.airframe.rotor.motor_tau)
+    owner = scenario if table == "vehicle" else getattr(scenario, table)
+    return float(getattr(owner, name))
+
+
+def live_span(key: str) -> tuple[float, float]:
+    """The span the Vehicle tab's slider of knob ``key`` offers: from the least its field
+    takes to the top of its published range; a knob with no published range, the rotors'
+    lag, up to the one figure in the lab's sources, the Crazyflie 2.1's (docs/realism.md §6)."""
+    bound, knob = knob_bound(key), REALISM_RANGES[key]
+    low = bound.ge if bound.ge is not None else knob.low
+    if key == "vehicle.motor_tau":
+        return float(low or 0.0), float(load_airframe("crazyflie21").rotor.motor_tau)
+    if low is None or knob.high is None:
+        raise ParameterError("knob", key, "has no span to offer: no published range")
+    return float(low), float(knob.high)
