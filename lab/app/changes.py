@@ -24,6 +24,7 @@ from lab.app.formation import placed as formation_refs
 from lab.app.references import REFERENCE_KINDS, make_reference
 from lab.app.settings import (
     SPEEDS,
+    VEHICLE_KNOBS,
     WIND_FIELDS,
     Settings,
     architecture_of,
@@ -39,6 +40,7 @@ from lab.model.pendulum import SuspendedPayload
 from lab.model.wind import WindParams
 from lab.sim.events import Attach
 from lab.sim.flight import Flight
+from lab.sim.realism import check_knob
 from lab.sim.scenario import Scenario, TruthPhase
 
 #: the range the bare vehicle's mass [kg] and CG [m] are searched for hover limits over
@@ -103,6 +105,26 @@ class SettingsChanges:
         values = {k: float(v) for k, v in changes.items()}
         self._replace_everywhere("onboard", RESPONSE_FIELDS, values)
 
+    def set_knobs(self, source: object = None, **changes: float) -> None:
+        """Change the realism knobs ``changes`` (the fields of
+        :class:`~lab.app.settings.VehicleKnobs`: ``battery_sag`` [1/min], ``motor_tau`` [s],
+        ``latency`` [s]) in every flight of the session, now, within what a scenario file
+        may ask for (its bounds and words, docs/realism.md).
+
+        Raises:
+            ParameterError: an unknown knob or an impossible value (nothing changes).
+        """
+        for name, value in changes.items():
+            if name not in VEHICLE_KNOBS:
+                raise ParameterError("knob", name, f"choose one of {list(VEHICLE_KNOBS)}")
+            check_knob(VEHICLE_KNOBS[name], value, file=True)
+        with self.lock:
+            knobs = dataclasses.replace(self.settings.knobs, **changes)
+            for g in self._flights():
+                for name in changes:
+                    g.set_knob(VEHICLE_KNOBS[name], getattr(knobs, name))
+            self._keep(dataclasses.replace(self.settings, knobs=knobs))
+
     def set_wind(self, source: object = None, **changes: object) -> None:
         """Fly in another wind from now on: the fields ``changes`` of
         :class:`~lab.model.wind.WindParams` (``speed``, ``direction``, ``turbulence``, ...)
@@ -141,9 +163,9 @@ class SettingsChanges:
             self._keep(dataclasses.replace(self.settings, **{name: mine}))
 
     def nominal_vehicle(self, source: object = None) -> None:
-        """The airframe's own vehicle again, now: its mass properties and response to
-        commands, the payloads attached from the GUI dropped (controller, tuning, reference,
-        wind and a lesson's own payloads kept)."""
+        """The airframe's own vehicle again, now: its mass properties, response to commands
+        and realism knobs, the payloads attached from the GUI dropped (controller, tuning,
+        reference, wind and a lesson's own payloads kept)."""
         with self.lock:
             new = self.settings.nominal_vehicle(self.free_scenario)
             names = self.settings.payload_names
@@ -154,6 +176,8 @@ class SettingsChanges:
                 truth = swap_base(g.truth_now(), self.settings.base, new.base)
                 g.set_truth_mass(truth, check_hover=False)
                 g.set_onboard(dataclasses.replace(g.scenario.onboard, **_response(new.onboard)))
+                for key, value in new.knobs.by_key().items():
+                    g.set_knob(key, value)
             self._keep(new)
 
     def hover_ranges(self) -> dict[str, tuple[float, float]]:

@@ -23,7 +23,7 @@ import viser
 from lab.app.estimates import EstimatesPanel
 from lab.app.inputs import LiveNumber, NumberBox, Ticker, set_markdown
 from lab.app.session import SPEEDS, FlightSession, Snapshot
-from lab.app.settings import Settings
+from lab.app.settings import VEHICLE_KNOBS, Settings
 from lab.app.vehicle import (
     ENTRY_NAMES,
     PAYLOAD_PRESETS,
@@ -37,7 +37,8 @@ from lab.app.vehicle import (
 from lab.control.onboard import OnboardParams
 from lab.model.airframe import Airframe
 from lab.model.mass_properties import MassProperties
-from lab.sim.realism import REALISM_RANGES
+from lab.sim.realism import REALISM_RANGES, live_span
+from lab.sim.sensors import SensorParams
 
 #: GUI inertia unit: 1e-3 kg m^2
 INERTIA_UNIT = 1e-3
@@ -100,6 +101,36 @@ RESPONSE_SLIDERS = {
         "descent commands count this many times (tum_ardrone's model: 2)",
     ),
 }  # fmt: skip
+
+
+def _knob_sliders() -> dict[str, tuple[str, tuple[float, float], float, str]]:
+    """The Vehicle tab's realism sliders, by :class:`~lab.app.settings.VehicleKnobs` field:
+    label, span (:func:`~lab.sim.realism.live_span`), step, hint (the source of the range,
+    docs/realism.md)."""
+    sag, tau, latency = (
+        REALISM_RANGES[VEHICLE_KNOBS[k]] for k in ("battery_sag", "motor_tau", "latency")
+    )
+    tau_top = live_span(tau.key)[1]
+    return {
+        "battery_sag": (
+            "battery sag [1/min]", live_span(sag.key), 0.001,
+            f"the thrust the true battery loses per minute ({sag.source}; docs/realism.md §3)",
+        ),
+        "motor_tau": (
+            "rotor lag [s]", live_span(tau.key), 0.002,
+            f"first-order lag of the true rotors' thrust behind its command ({tau.source}; "
+            f"up to a Crazyflie 2.1's {tau_top:g} s, docs/realism.md §6)",
+        ),
+        "latency": (
+            "motion-capture latency [s]", live_span(latency.key), 1.0 / SensorParams().rate,
+            "age of the samples the controllers read, in whole samples "
+            f"({latency.source}; docs/realism.md §5)",
+        ),
+    }  # fmt: skip
+
+
+#: the Vehicle tab's realism sliders (docs/vehicle-response.md §8)
+KNOB_SLIDERS = _knob_sliders()
 
 
 def _from_browser(event: viser.GuiEvent) -> bool:
@@ -209,10 +240,11 @@ class VehicleTab:
         self._payload_folder(gui, airframe)
         self.estimates = EstimatesPanel(gui, actions.run)
         self._response_folder(gui, number, actions)
+        self._knobs_folder(gui, number, actions)
         self._preset("clamp")
         self._wire(actions)
         self.numbers = [self.mass, *self.cg, *self.moments, *self.angles, *self.entries]
-        self.numbers += list(self.response.values())
+        self.numbers += [*self.response.values(), *self.knobs.values()]
         self.owned: list[object] = [
             *self.numbers, self.nominal, self.inertia_mode, self.kind, self.p_mass, self.leg,
             self.p_position, self.p_size, self.p_length, self.attach, self.attached, self.detach,
@@ -298,6 +330,24 @@ class VehicleTab:
                     hint=hint,
                 )
                 for key, (label, lo, hi, step, hint) in RESPONSE_SLIDERS.items()
+            }
+
+    def _knobs_folder(
+        self, gui: viser.GuiApi, number: Callable[..., LiveNumber], actions: Actions
+    ) -> None:
+        """The realism knobs of the true vehicle: its battery, rotors and motion capture."""
+        with gui.add_folder("Battery, rotors, motion capture", expand_by_default=False):
+            self.knobs = {
+                key: number(
+                    label,
+                    span,
+                    step,
+                    span[0],  # each knob's default; render shows the session's
+                    lambda s, v, key=key: s.set_knobs(actions, **{key: v}),
+                    lambda s, key=key: float(getattr(s.settings.knobs, key)),
+                    hint=hint,
+                )
+                for key, (label, span, step, hint) in KNOB_SLIDERS.items()
             }
 
     def _wire(self, actions: Actions) -> None:
@@ -401,11 +451,14 @@ class VehicleTab:
         )
 
     def render(self, new: Settings, old: Settings | None) -> None:
-        """Show the settings ``new``: the bare vehicle and the response (what differs from
-        ``old``, the ones shown before)."""
+        """Show the settings ``new``: the bare vehicle, the response and the realism knobs
+        (what differs from ``old``, the ones shown before)."""
         if old is None or new.onboard != old.onboard:
             for key, n in self.response.items():
                 n.show(float(getattr(new.onboard, key)))
+        if old is None or new.knobs != old.knobs:
+            for key, n in self.knobs.items():
+                n.show(float(getattr(new.knobs, key)))
         if old is not None and new.base == old.base:
             return
         b = new.base

@@ -1,8 +1,9 @@
 """What a browser has chosen for its flight, as one immutable value.
 
 :class:`Settings` holds every live choice of a flight: the bare vehicle and its payloads,
-its response to commands, the controller and the L1 tuning of each architecture, the
-reference preset, the wind, the estimator switch and the speed. The flight is built from
+its response to commands, its realism knobs (battery, rotors, motion capture), the
+controller and the L1 tuning of each architecture, the reference preset, the wind, the
+estimator switch and the speed. The flight is built from
 it (:meth:`Settings.scenario`, :meth:`Settings.build`) and the browser's controls are drawn
 from it (``lab.app.view.ClientView.render``). A change is a new value
 (:func:`dataclasses.replace`): the session applies it to its flights and only then keeps
@@ -33,6 +34,7 @@ from lab.model.wind import WindParams
 from lab.schema.problems import problems_from
 from lab.schema.scenario import Wind_
 from lab.sim.flight import Flight
+from lab.sim.realism import knob_value, with_realism
 from lab.sim.reference import Hold
 from lab.sim.scenario import FlightVolume, Scenario
 
@@ -79,6 +81,40 @@ def check_wind(wind: WindParams) -> None:
         raise ParameterError(f"wind.{first.key}", first.value, first.reason) from None
 
 
+#: the realism knobs a browser sets beside the response (the Vehicle tab): the scenario key of
+#: each field of :class:`VehicleKnobs` (docs/realism.md §1)
+VEHICLE_KNOBS = {
+    "battery_sag": "vehicle.battery_sag",
+    "motor_tau": "vehicle.motor_tau",
+    "latency": "sensor.latency",
+}
+
+
+@dataclass(frozen=True)
+class VehicleKnobs:
+    """The realism knobs of the flown vehicle a browser sets (:data:`VEHICLE_KNOBS`).
+
+    Attributes:
+        battery_sag: the thrust the true battery loses per minute [1/min] (docs/realism.md §3).
+        motor_tau: the true rotors' first-order thrust lag [s] (§6).
+        latency: the age of the motion-capture samples the controllers read [s] (§5).
+    """
+
+    battery_sag: float
+    motor_tau: float
+    latency: float
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> VehicleKnobs:
+        """The knobs ``scenario`` flies."""
+        v = {name: knob_value(scenario, key) for name, key in VEHICLE_KNOBS.items()}
+        return cls(v["battery_sag"], v["motor_tau"], v["latency"])
+
+    def by_key(self) -> dict[str, float]:
+        """The knobs by scenario key (``vehicle.battery_sag``, ...)."""
+        return {key: float(getattr(self, name)) for name, key in VEHICLE_KNOBS.items()}
+
+
 def _vec3(v: Sequence[float]) -> Vec3:
     a, b, c = (float(x) for x in v)
     return (a, b, c)
@@ -92,6 +128,7 @@ class Settings:
         base: the bare true vehicle (no payload) [kg, m, kg m^2].
         onboard: how the vehicle answers its commands (delay, lags).
         wind: the air the free flight flies in.
+        knobs: the true vehicle's battery sag, rotor lag and motion-capture latency.
         rigid: rigid payloads attached from the GUI, in the order attached.
         pendulum: the payload hanging on its string, if any.
         controller: the vehicle's controller (one of :data:`LIVE_CONTROLLERS`, or a
@@ -113,6 +150,7 @@ class Settings:
     base: MassProperties
     onboard: OnboardParams
     wind: WindParams
+    knobs: VehicleKnobs
     rigid: tuple[RigidPayload, ...] = ()
     pendulum: SuspendedPayload | None = None
     controller: str = "l1_velocity"
@@ -128,12 +166,13 @@ class Settings:
 
     @classmethod
     def of(cls, scenario: Scenario, **changes: object) -> Settings:
-        """The settings a flight of ``scenario`` starts with: its vehicle, response, wind
-        and controller, the thesis's tunings, a hover at 1 m (``changes`` on top)."""
+        """The settings a flight of ``scenario`` starts with: its vehicle, response, knobs,
+        wind and controller, the thesis's tunings, a hover at 1 m (``changes`` on top)."""
         value = cls(
             base=scenario.truth,
             onboard=scenario.onboard,
             wind=scenario.wind,
+            knobs=VehicleKnobs.of(scenario),
             controller=scenario.controller,
         )
         return dataclasses.replace(value, **changes) if changes else value  # type: ignore[arg-type]  # value is a Scenario here
@@ -190,11 +229,13 @@ class Settings:
         return dataclasses.replace(self, rigid=rigid, pendulum=pendulum)
 
     def nominal_vehicle(self, free: Scenario) -> Settings:
-        """These settings with the airframe's own vehicle again: its mass properties and
-        response to commands, no payload (controller, tuning, reference, wind kept)."""
+        """These settings with the airframe's own vehicle again: its mass properties,
+        response to commands and realism knobs, no payload (controller, tuning, reference,
+        wind kept)."""
         return dataclasses.replace(
-            self, base=free.truth, onboard=free.onboard, rigid=(), pendulum=None
-        )
+            self, base=free.truth, onboard=free.onboard, knobs=VehicleKnobs.of(free), rigid=(),
+            pendulum=None,
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ building
     def scenario(
@@ -205,7 +246,7 @@ class Settings:
         controller's file and version, lab.app.controllers), default its name."""
         from lab.app.references import make_reference  # the ILC preset reads a file
 
-        return dataclasses.replace(
+        sc = dataclasses.replace(
             free,
             truth_mass=self.base,
             onboard=self.onboard,
@@ -215,6 +256,8 @@ class Settings:
             reference=make_reference(self.reference_kind, self.hover, self.step, t_now),
             events=(),
         )
+        knobs = {k: v for k, v in self.knobs.by_key().items() if v != knob_value(sc, k)}
+        return with_realism(sc, knobs)  # the free flight's own where they are the same
 
     def build(self, free: Scenario, controller_spec: str | None = None) -> Flight:
         """A new free flight of these settings at t = 0, checked before it is flown.
@@ -257,6 +300,8 @@ class Settings:
             kept.append(f"your vehicle (m = {self.base.m:.3f} kg bare)")
         if self.onboard != free.onboard:
             kept.append("its response to commands")
+        if self.knobs != VehicleKnobs.of(free):
+            kept.append("its battery, rotor lag and motion-capture latency")
         if self.payload_names:
             kept.append("payloads " + ", ".join(self.payload_names))
         if self.crew:

@@ -90,6 +90,8 @@ def test_each_tab_has_its_elements(browser: Browser) -> None:
     page.get_by_text("Response to commands (estimates)").click()  # a folder, closed at first
     expect(slider_box(page, "command delay [s]")).to_have_value("0.1")
     expect(slider_box(page, "tilt lag [s]")).to_have_value("0.05")
+    page.get_by_text("Battery, rotors, motion capture").click()  # a folder, closed at first
+    expect(slider_box(page, "motion-capture latency [s]")).to_have_value("0")
     tab(page, "L1")
     expect(slider_box(page, "omega_c [rad/s]")).to_have_value("1.8")
     expect(slider_box(page, "predictor pole m [1/s]")).to_have_value("2.1")

@@ -266,6 +266,40 @@ def test_the_command_jitter_changes_live_and_never_exceeds_the_delay() -> None:
     assert s.flight.scenario.onboard.command_jitter == 0.02  # unchanged
 
 
+def test_the_realism_knobs_change_live_in_every_flight_and_refuse_a_file_s_impossible() -> None:
+    from lab.app.settings import VehicleKnobs
+
+    s = FlightSession()
+    fly(s, 0.3)
+    s.set_knobs(battery_sag=0.05, motor_tau=0.03, latency=0.01)
+    f = s.flight
+    assert s.settings.knobs == VehicleKnobs(battery_sag=0.05, motor_tau=0.03, latency=0.01)
+    assert f.plan.thrust_loss_rate == 0.05 / 60.0 and f.plan.thrust_t0 == f.t
+    assert np.all(f.plan.phases["motor_tau"] == 0.03)
+    assert f.plan.latency_samples == 2  # 10 ms at 200 Hz
+    sc = f.scenario
+    assert (sc.battery_sag, sc.airframe.rotor.motor_tau, sc.sensor.latency) == (0.05, 0.03, 0.01)
+    fly(s, 0.5)
+    assert f.running
+    before, plan = s.settings, f.plan
+    for bad, words in (
+        ({"battery_sag": 2.0}, r"vehicle\.battery_sag = 2\.0: must be <= 1 1/min"),
+        ({"latency": -0.01}, r"sensor\.latency = -0\.01: must be >= 0 s"),
+        ({"motor_tau": float("inf")}, r"vehicle\.motor_tau = inf: must be finite"),
+        ({"voltage": 3.7}, r"knob = 'voltage': choose one of"),
+    ):
+        with pytest.raises(ParameterError, match=words):
+            s.set_knobs(**bad)
+        assert s.settings is before and f.plan is plan  # unchanged
+    s.reset()
+    sc = s.flight.scenario  # a reset keeps them: the flight is built from the settings
+    assert (sc.battery_sag, sc.airframe.rotor.motor_tau, sc.sensor.latency) == (0.05, 0.03, 0.01)
+    assert "motion-capture latency" in s.settings.describe_kept(s.free_scenario)
+    s.nominal_vehicle()
+    assert s.settings.knobs == VehicleKnobs.of(s.free_scenario)
+    assert s.flight.plan.latency_samples == 0 and s.flight.plan.thrust_loss_rate == 0.0
+
+
 def test_replays_play_one_after_another() -> None:
     from lab.lessons.result import LessonResult
     from lab.sim.flight import simulate

@@ -29,8 +29,10 @@ def a_replay(steps: int = 3, duration: float = 1.0):
 
 
 def my_settings(s: FlightSession) -> Settings:
-    """Edits a student makes before a lesson: mass, a clamp, a controller, a speed."""
+    """Edits a student makes before a lesson: mass, a clamp, realism knobs, a controller, a
+    speed."""
     s.set_base(with_mass(s.base, 0.5))
+    s.set_knobs(battery_sag=0.02, motor_tau=0.02, latency=0.01)
     s.attach("clamp", 0.063, s.airframe.leg("aft_right"))
     s.set_controller("l1_position")
     s.set_speed(4.0)
@@ -60,6 +62,7 @@ def test_entering_a_lesson_then_leaving_it_gives_the_free_flight_back() -> None:
     # entering: the lesson's vehicle and controllers, its ghosts, no replay, plots from t=0
     assert s.lesson is not None and s.replay is None and s.ghosts
     assert s.settings.rigid == () and s.settings.speed == 4.0  # the speed stays
+    assert s.flight.scenario.battery_sag == 0.0  # the lesson's own knobs
     assert s.flight.t == 0.0 and s.playing
     fly(s, 1.0)
     s.end_lesson()
@@ -67,6 +70,7 @@ def test_entering_a_lesson_then_leaving_it_gives_the_free_flight_back() -> None:
     assert s.lesson is None and not s.ghosts and s.replay is None
     assert s.settings == mine and s.flight.t == 0.0
     assert s.flight.truth_now().m == pytest.approx(0.5 + 0.063)
+    assert s.flight.scenario.battery_sag == 0.02 and s.flight.plan.latency_samples == 2
     assert s.flight.scenario.controller == "l1_position"
 
 
@@ -118,6 +122,7 @@ def test_reset_keeps_every_setting_and_says_so() -> None:
     kept = s.reset()
     assert s.settings == mine and s.flight.t == 0.0 and s.replay is None
     assert "0.500 kg" in kept and "clamp" in kept and "l1_position" in kept
+    assert "rotor lag" in kept and s.flight.plan.latency_samples == 2
     s.start_lesson(load_lesson_by_name("step"), quick=True)
     fly(s, 1.0)
     assert "step" in s.reset() and s.lesson is not None and s.flight.t == 0.0
@@ -132,6 +137,7 @@ def test_nominal_vehicle_returns_to_the_airframe_and_keeps_the_rest() -> None:
     s.nominal_vehicle()
     nominal = Settings.of(s.free_scenario)
     assert s.settings.base == nominal.base and s.settings.onboard == nominal.onboard
+    assert s.settings.knobs == nominal.knobs and s.flight.scenario.sensor.latency == 0.0
     assert s.settings.rigid == () and s.flight.payloads == ()
     assert s.flight.truth_now().m == pytest.approx(nominal.base.m)
     assert s.flight.scenario.onboard.command_delay == nominal.onboard.command_delay
