@@ -103,9 +103,9 @@ RESPONSE_SLIDERS = {
 }  # fmt: skip
 
 
-def _knob_sliders() -> dict[str, tuple[str, tuple[float, float], float, str]]:
+def _knob_sliders() -> dict[str, tuple[str, float, float, float, str]]:
     """The Vehicle tab's realism sliders, by :class:`~lab.app.settings.VehicleKnobs` field:
-    label, span (:func:`~lab.sim.realism.live_span`), step, hint (the source of the range,
+    label, range (:func:`~lab.sim.realism.live_span`), step, hint (the source of the range,
     docs/realism.md)."""
     sag, tau, latency = (
         REALISM_RANGES[VEHICLE_KNOBS[k]] for k in ("battery_sag", "motor_tau", "latency")
@@ -113,16 +113,16 @@ def _knob_sliders() -> dict[str, tuple[str, tuple[float, float], float, str]]:
     tau_top = live_span(tau.key)[1]
     return {
         "battery_sag": (
-            "battery sag [1/min]", live_span(sag.key), 0.001,
+            "battery sag [1/min]", *live_span(sag.key), 0.001,
             f"the thrust the true battery loses per minute ({sag.source}; docs/realism.md §3)",
         ),
         "motor_tau": (
-            "rotor lag [s]", live_span(tau.key), 0.002,
+            "rotor lag [s]", *live_span(tau.key), 0.002,
             f"first-order lag of the true rotors' thrust behind its command ({tau.source}; "
             f"up to a Crazyflie 2.1's {tau_top:g} s, docs/realism.md §6)",
         ),
         "latency": (
-            "motion-capture latency [s]", live_span(latency.key), 1.0 / SensorParams().rate,
+            "motion-capture latency [s]", *live_span(latency.key), 1.0 / SensorParams().rate,
             "age of the samples the controllers read, in whole samples "
             f"({latency.source}; docs/realism.md §5)",
         ),
@@ -240,7 +240,6 @@ class VehicleTab:
         self._payload_folder(gui, airframe)
         self.estimates = EstimatesPanel(gui, actions.run)
         self._response_folder(gui, number, actions)
-        self._knobs_folder(gui, number, actions)
         self._preset("clamp")
         self._wire(actions)
         self.numbers = [self.mass, *self.cg, *self.moments, *self.angles, *self.entries]
@@ -317,38 +316,20 @@ class VehicleTab:
     def _response_folder(
         self, gui: viser.GuiApi, number: Callable[..., LiveNumber], actions: Actions
     ) -> None:
-        """The response to commands: the onboard loop's estimated gains, delay and lags."""
-        with gui.add_folder("Response to commands (estimates)", expand_by_default=False):
-            self.response = {
-                key: number(
-                    label,
-                    (lo, hi),
-                    step,
-                    getattr(OnboardParams(), key),
-                    lambda s, v, key=key: s.set_response(actions, **{key: v}),
-                    lambda s, key=key: float(getattr(s.onboard, key)),
-                    hint=hint,
-                )
-                for key, (label, lo, hi, step, hint) in RESPONSE_SLIDERS.items()
-            }
-
-    def _knobs_folder(
-        self, gui: viser.GuiApi, number: Callable[..., LiveNumber], actions: Actions
-    ) -> None:
-        """The realism knobs of the true vehicle: its battery, rotors and motion capture."""
-        with gui.add_folder("Battery, rotors, motion capture", expand_by_default=False):
-            self.knobs = {
-                key: number(
-                    label,
-                    span,
-                    step,
-                    span[0],  # each knob's default; render shows the session's
-                    lambda s, v, key=key: s.set_knobs(actions, **{key: v}),
-                    lambda s, key=key: float(getattr(s.settings.knobs, key)),
-                    hint=hint,
-                )
-                for key, (label, span, step, hint) in KNOB_SLIDERS.items()
-            }
+        """The response to commands (the onboard loop's estimated gains, delay and lags),
+        and the realism knobs of the true vehicle (its battery, rotors, motion capture)."""
+        self.response = _slider_folder(
+            gui, "Response to commands (estimates)", number, RESPONSE_SLIDERS,
+            lambda key: getattr(OnboardParams(), key),
+            lambda s, key, v: s.set_response(actions, **{key: v}),
+            lambda s, key: float(getattr(s.onboard, key)),
+        )  # fmt: skip
+        self.knobs = _slider_folder(
+            gui, "Battery, rotors, motion capture", number, KNOB_SLIDERS,
+            lambda key: KNOB_SLIDERS[key][1],  # each knob's default; render shows the session's
+            lambda s, key, v: s.set_knobs(actions, **{key: v}),
+            lambda s, key: float(getattr(s.settings.knobs, key)),
+        )  # fmt: skip
 
     def _wire(self, actions: Actions) -> None:
         """What each control does: the change it asks the session for (on the browser's clicks)."""
@@ -472,6 +453,32 @@ class VehicleTab:
             n.show(float(angles[k]))
         for k, n in enumerate(self.entries):
             n.show(inertia_entries(b)[k] / INERTIA_UNIT)
+
+
+def _slider_folder(
+    gui: viser.GuiApi,
+    title: str,
+    number: Callable[..., LiveNumber],
+    sliders: dict[str, tuple[str, float, float, float, str]],
+    start: Callable[[str], float],
+    change: Callable[[FlightSession, str, float], object],
+    read: Callable[[FlightSession, str], float],
+) -> dict[str, LiveNumber]:
+    """A folder (closed at first) of one live slider per key of ``sliders`` (label, range,
+    step, hint), starting at ``start(key)``, flying ``change(session, key, value)``."""
+    with gui.add_folder(title, expand_by_default=False):
+        return {
+            key: number(
+                label,
+                (lo, hi),
+                step,
+                start(key),
+                lambda s, v, key=key: change(s, key, v),
+                lambda s, key=key: read(s, key),
+                hint=hint,
+            )
+            for key, (label, lo, hi, step, hint) in sliders.items()
+        }
 
 
 def _replaced(values: object, k: int, v: float) -> list[float]:
