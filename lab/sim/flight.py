@@ -343,6 +343,8 @@ class Flight(LiveTruth, LiveVehicle):
         #: the next sample to hand the controller and the observer (see _samples)
         self._delivered = {"controller": 0, "observer": 0}
         self._sample_floor = 0
+        # on a full battery (a live change of the sag starts from the charge reached)
+        self.plan = self.plan._replace(thrust_full=1.0, thrust_t0=0.0)
         if self.observer is not None:
             self.observer.reset(self.vehicle_model)  # type: ignore[attr-defined]  # an observer has reset(model)
         self._noise = NoiseStream(sc.sensor, sc.seed)

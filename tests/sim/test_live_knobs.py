@@ -50,6 +50,8 @@ def test_a_live_battery_sag_goes_on_from_the_thrust_reached() -> None:
     later = np.where(t < 1.0, f0 - r2 / 60.0 * (t - 0.5), f1)
     factor = np.where(t < 0.5, 1.0 - r1 / 60.0 * t, later)
     np.testing.assert_allclose(res.forces, F * factor[:, None] * np.ones((1, 4)), rtol=1e-13)
+    f.reset_state()  # back at t = 0: a full battery again
+    assert (f.plan.thrust_full, f.plan.thrust_t0) == (1.0, 0.0)
 
 
 def test_a_live_motor_lag_follows_its_closed_form_step_by_step() -> None:
