@@ -33,7 +33,6 @@ from lab.control.interface import (
     Measurement,
     ReferenceSample,
     SensorSamples,
-    VehicleModel,
     period_of,
     require_rate,
 )
@@ -58,7 +57,7 @@ from lab.sim.events import Attach, Push
 from lab.sim.live_truth import LiveTruth, pulse_row
 from lab.sim.reference import Reference
 from lab.sim.result import Result
-from lab.sim.scenario import Scenario
+from lab.sim.scenario import Scenario, vehicle_model
 from lab.sim.sensors import NoiseStream
 from lab.sim.wind import WindStream
 
@@ -72,29 +71,6 @@ OBSERVED_SAMPLES = 128
 def _count_multiples(k0: int, k1: int, every: int) -> int:
     """Number of multiples of ``every`` in [k0, k1)."""
     return -(-k1 // every) - (-(-k0 // every))
-
-
-def vehicle_model(sc: Scenario) -> VehicleModel:
-    """What the scenario's controllers may know of the vehicle: its model, never the truth."""
-    rot = sc.airframe.rotor
-    ob = sc.onboard
-    return VehicleModel(
-        mass=sc.model,
-        gravity=sc.gravity,
-        arm_length=rot.arm_length,
-        gamma=rot.gamma,
-        F_min=rot.F_min,
-        F_max=rot.F_max,
-        tilt_max=ob.tilt_max,
-        climb_rate_max=ob.climb_rate_max,
-        yaw_rate_max=ob.yaw_rate_max,
-        onboard=ob,
-        sensor_rate=sc.sensor.rate,
-        sensor_noise=tuple(float(v) for v in sc.sensor.noise_std()),
-        drag_B=cast(  # the data sheet's three, not the truth's
-            "tuple[float, float, float]", tuple(float(v) for v in sc.airframe.drag_B)
-        ),
-    )
 
 
 class Flight(LiveTruth):
@@ -401,29 +377,11 @@ class Flight(LiveTruth):
         the flight there: ``stop_code`` becomes ``STOP_CONTROLLER`` and :attr:`error` (and
         :attr:`stop_reason`) says which file, line and why.
         """
-        clock = self.state.clock  # field views: step[0], waiting[0], ...
-        k0 = int(clock.step[0])
-        remaining = self.n_total - k0
-        n = remaining if seconds is None else min(remaining, round(seconds / self.dt))
-        if n <= 0 or self.stop_code != K.STOP_RUNNING:
+        stretch = self.stretch(seconds)
+        if stretch is None:
             return 0
-        k1 = k0 + n
-        ref = self._reference_rows(k0, n, int(clock.n_commands[0]))
-        j0 = int(clock.n_samples[0])
-        noise = self._noise.draw(_count_multiples(k0, k1, self.sensor_every))
-        wind = self._wind.draw(n)
-        n_log = _count_multiples(k0, k1, self.log_every)
-        # the loop writes every column of each row it logs, and only the rows written are
-        # kept: no need to clear them first
-        logs = K.FlightLog(
-            np.empty(n_log),
-            np.empty((n_log, X_SIZE)),
-            np.empty((n_log, 12)),
-            np.empty((n_log, 7)),
-            np.empty((n_log, 4)),
-            np.empty((n_log, 4)),
-            np.empty((n_log, self.n_sig)),
-        )
+        k0, n, j0, logs = stretch.k0, stretch.n, stretch.j0, stretch.logs
+        clock = self.state.clock  # field views: step[0], waiting[0], ...
         written = 0
         step, waiting, n_samples, stop = clock.step, clock.waiting, clock.n_samples, clock.stop
         # with an observer, pieces short enough for the kernel's ring of samples
@@ -432,23 +390,61 @@ class Flight(LiveTruth):
             while stop[0] == K.STOP_RUNNING:
                 done = int(step[0]) - k0
                 if waiting[0]:  # a command tick for a controller stepped in Python
-                    self._call_controller(ref[done], k0 + done)
+                    self._call_controller(stretch.ref[done], k0 + done)
                 elif done >= n:
                     break
                 part = K.FlightLog(*(a[written:] for a in logs))
                 args = (
-                    min(n - done, piece), self.plan, self.state, self.ctrl_kernel, ref[done:],
-                    noise[int(n_samples[0]) - j0 :], wind[done:], part,
+                    min(n - done, piece), self.plan, self.state, self.ctrl_kernel,
+                    stretch.ref[done:], stretch.noise[int(n_samples[0]) - j0 :],
+                    stretch.wind[done:], part,
                 )  # fmt: skip
                 written += self._kernel_for(args)(*args)
                 if self.observer is not None:
                     self.observer.observe(self._samples("observer"))  # type: ignore[attr-defined]  # an observer has observe(samples)
-        self.last_logs = tuple(a[:written] for a in logs)
+        return self.flown(stretch, written)
+
+    def stretch(self, seconds: float | None = None) -> K.Stretch | None:
+        """What the loop needs to fly the next ``seconds`` (default: to the end): the
+        reference, noise and wind rows and the log to fill (None: nothing left to fly).
+        The noise and the wind are drawn: fly the stretch, then call :meth:`flown`."""
+        clock = self.state.clock
+        k0 = int(clock.step[0])
+        remaining = self.n_total - k0
+        n = remaining if seconds is None else min(remaining, round(seconds / self.dt))
+        if n <= 0 or self.stop_code != K.STOP_RUNNING:
+            return None
+        k1 = k0 + n
+        n_log = _count_multiples(k0, k1, self.log_every)
+        # the loop writes every column of each row it logs, and only the rows written are
+        # kept: no need to clear them first
+        return K.Stretch(
+            k0=k0,
+            n=n,
+            j0=int(clock.n_samples[0]),
+            ref=self._reference_rows(k0, n, int(clock.n_commands[0])),
+            noise=self._noise.draw(_count_multiples(k0, k1, self.sensor_every)),
+            wind=self._wind.draw(n),
+            logs=K.FlightLog(
+                np.empty(n_log),
+                np.empty((n_log, X_SIZE)),
+                np.empty((n_log, 12)),
+                np.empty((n_log, 7)),
+                np.empty((n_log, 4)),
+                np.empty((n_log, 4)),
+                np.empty((n_log, self.n_sig)),
+            ),
+        )
+
+    def flown(self, stretch: K.Stretch, written: int) -> int:
+        """Keep the ``written`` log rows of ``stretch``, just flown; return the steps flown."""
+        self.last_logs = tuple(a[:written] for a in stretch.logs)
         if self.keep_logs:
             self._logs.append(self.last_logs)
-        if step[0] >= self.n_total and self.stop_code == K.STOP_RUNNING:
+        clock = self.state.clock
+        if clock.step[0] >= self.n_total and self.stop_code == K.STOP_RUNNING:
             clock.stop[0] = K.STOP_DONE
-        return int(step[0]) - k0
+        return int(clock.step[0]) - stretch.k0
 
     def _kernel_for(self, args: tuple) -> Callable[..., int]:
         """The compiled loop to call with ``args``: the dispatcher (:func:`K.advance`), or,

@@ -236,6 +236,19 @@ class FlightLog(NamedTuple):
     sig: np.ndarray
 
 
+class Stretch(NamedTuple):
+    """A stretch of flight to fly from step ``k0``: ``n`` steps, the first sensor sample
+    ``j0``, the loop's rows (:func:`lab.sim.kernel.advance`) and the log it fills."""
+
+    k0: int
+    n: int
+    j0: int
+    ref: np.ndarray
+    noise: np.ndarray
+    wind: np.ndarray
+    logs: FlightLog
+
+
 @njit(cache=True, inline="always")
 def sense(x: np.ndarray, noise: np.ndarray, out: np.ndarray) -> None:
     """Motion-capture output of the truth: position_I, Euler, velocity_I, omega_B, plus noise

@@ -10,14 +10,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import numpy as np
 
 from lab.control import isolation
 from lab.control.architectures import L1Config
 from lab.control.baseline import BaselineParams
-from lab.control.interface import Controller
+from lab.control.interface import Controller, VehicleModel
 from lab.control.onboard import OnboardParams
 from lab.control.params import kernel_view, to_kernel
 from lab.control.plugins import absolute_spec, is_spec, load_controller
@@ -449,3 +449,26 @@ class TruthPhase:
         if self.pendulum is None:
             return self.mass
         return self.mass.with_payload(self.pendulum.hanging_equivalent())
+
+
+def vehicle_model(sc: Scenario) -> VehicleModel:
+    """What the scenario's controllers may know of the vehicle: its model, never the truth."""
+    rot = sc.airframe.rotor
+    ob = sc.onboard
+    return VehicleModel(
+        mass=sc.model,
+        gravity=sc.gravity,
+        arm_length=rot.arm_length,
+        gamma=rot.gamma,
+        F_min=rot.F_min,
+        F_max=rot.F_max,
+        tilt_max=ob.tilt_max,
+        climb_rate_max=ob.climb_rate_max,
+        yaw_rate_max=ob.yaw_rate_max,
+        onboard=ob,
+        sensor_rate=sc.sensor.rate,
+        sensor_noise=tuple(float(v) for v in sc.sensor.noise_std()),
+        drag_B=cast(  # the data sheet's three, not the truth's
+            "tuple[float, float, float]", tuple(float(v) for v in sc.airframe.drag_B)
+        ),
+    )
