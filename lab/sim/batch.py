@@ -1,6 +1,9 @@
 """Many flights at once: sweeps and comparisons on every local core.
 
-Flights are independent, so a batch is spread over worker processes (``fork``: the workers
+Flights are independent. A batch whose controllers are all built-in ones flies in this
+process, :data:`BATCH_FLIGHTS` flights at a time in one compiled call that spreads them
+over numba's threads (:func:`lab.sim.batch_kernel.fly_batch`); any other batch, and any
+other work (:func:`run_jobs`), is spread over worker processes (``fork``: the workers
 inherit the compiled loop, so nothing is compiled twice). Results come back in input order
 and are bit-identical to flying the same scenarios one by one.
 
@@ -39,6 +42,7 @@ from typing import Any
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from lab.control.registry import BUILTIN
 from lab.sim.flight import simulate
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -92,6 +96,16 @@ def progress_bar(total: int, label: str) -> Iterator[Callable[[], None]]:
         yield bar.update
     finally:
         bar.close()
+
+
+#: the flights flown in one compiled call (their logs are in memory together, about 2 MB
+#: for each 20 s flight, with those of the batch set up meanwhile)
+BATCH_FLIGHTS = 16
+
+
+def _scheduler_of(scheduler: str | Any | None) -> str | Any | None:
+    """The Dask cluster to run on: ``scheduler``, else ``L1LAB_SCHEDULER``'s (None: here)."""
+    return scheduler if scheduler is not None else os.environ.get("L1LAB_SCHEDULER") or None
 
 
 #: pools open in this process; a process forked meanwhile is a pool worker
@@ -188,7 +202,8 @@ def run_many(
             of a module-level class (a frozen dataclass carrying the reducer's settings).
             It may depend on nothing but its arguments: a worker started by a Dask cluster
             shares no module state with this process.
-        workers: processes to use (default: all cores; 1 runs in this process).
+        workers: cores to use (default: all; 1 runs in this process): numba threads for a
+            batch of built-in controllers (flown in this process), else worker processes.
         progress: a label to show a progress bar on stderr (None: no bar).
         scheduler: run on a Dask cluster instead: a scheduler address
             (``"tcp://host:8786"``) or a ``distributed`` cluster object. Needs the optional
@@ -198,8 +213,36 @@ def run_many(
             Without it, the environment variable ``L1LAB_SCHEDULER`` is used if set
             (``l1lab run LESSON --scheduler ADDRESS`` sets it).
     """
+    if _scheduler_of(scheduler) is None and all(
+        sc.controller in BUILTIN or sc.controller == "motors" for sc in scenarios
+    ):
+        return _run_batched(scenarios, reduce, workers, progress)
     jobs = [(sc, reduce) for sc in scenarios]
     return _run(_fly, jobs, workers, progress, scheduler, chunked=True)
+
+
+def _run_batched(
+    scenarios: Sequence[Scenario],
+    reduce: Callable[[Result], Any] | None,
+    workers: int | None,
+    progress: str | None,
+) -> list[Any]:
+    """:func:`run_many` of built-in controllers' flights: :data:`BATCH_FLIGHTS` at a time
+    in one compiled call on ``workers`` threads (default: all cores), each result reduced
+    here while the next batch flies (:func:`lab.sim.batch_kernel.fly_batches`)."""
+    from lab.sim.batch_kernel import fly_batches
+
+    threads = default_workers() if workers is None else max(1, workers)
+    bar = _Progress(len(scenarios), progress)
+    out = []
+    try:
+        with threadpool_limits(1):  # as in a worker, whatever this process was given
+            for res in fly_batches(scenarios, BATCH_FLIGHTS, threads):
+                out.append(res if reduce is None else reduce(res))
+                bar.update()
+        return out
+    finally:
+        bar.close()
 
 
 def run_jobs(
@@ -231,7 +274,7 @@ def _run(
     """``call(job)`` for every job: on the Dask cluster ``scheduler`` (or that of
     ``L1LAB_SCHEDULER``), in this process (one worker or one job), or on a pool of
     ``workers`` forked processes (``chunked``: several short jobs at a time)."""
-    scheduler = scheduler if scheduler is not None else os.environ.get("L1LAB_SCHEDULER") or None
+    scheduler = _scheduler_of(scheduler)
     if scheduler is not None:
         return _run_on_dask(call, jobs, scheduler, progress)
     workers = default_workers() if workers is None else max(1, workers)

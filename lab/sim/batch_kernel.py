@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -39,7 +40,7 @@ from numba.typed import List
 
 from lab.model.errors import ParameterError
 from lab.sim.flight import Flight
-from lab.sim.kernel import advance
+from lab.sim.kernel import Stretch, advance
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
 
@@ -78,7 +79,7 @@ def _add(
     batch.append((n, plan, state, controller, ref, noise, wind, log))
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, nogil=True)
 def advance_many(batch: Any, written: np.ndarray) -> None:
     """Fly each flight of ``batch`` as :func:`~lab.sim.kernel.advance` flies it alone, in
     parallel; write the log rows flight ``i`` wrote into ``written[i]``.
@@ -120,6 +121,43 @@ def batchable(flight: Flight) -> bool:
     return (flight.kernel_steps or flight.controller is None) and flight.observer is None
 
 
+class _Batch(NamedTuple):
+    """Flights set up to fly: each flight, its stretch to the end (None: nothing to fly)."""
+
+    flights: list[Flight]
+    stretches: list[Stretch | None]
+
+
+def _set_up(scenarios: Sequence[Scenario], check_hover: bool) -> _Batch:
+    """Each scenario's :class:`~lab.sim.flight.Flight` and its stretch to the end."""
+    flights = [Flight(sc, check_hover=check_hover) for sc in scenarios]
+    for f in flights:
+        if not batchable(f):
+            raise ParameterError(
+                "controller", f.scenario.controller, "a batch flies built-in controllers only"
+            )
+    return _Batch(flights, [f.stretch() for f in flights])
+
+
+def _fly(batch: _Batch, threads: int | None) -> np.ndarray:
+    """Fly every stretch of ``batch`` in one call; the log rows each wrote (0: none)."""
+    flying = [(f, s) for f, s in zip(*batch, strict=True) if s is not None]
+    written = fly_many(
+        [(s.n, f.plan, f.state, f.ctrl_kernel, s.ref, s.noise, s.wind, s.logs)
+         for f, s in flying], threads,
+    )  # fmt: skip
+    out = np.zeros(len(batch.flights), dtype=np.int64)
+    out[[i for i, s in enumerate(batch.stretches) if s is not None]] = written
+    return out
+
+
+def _results(batch: _Batch, written: np.ndarray) -> list[Result]:
+    for f, s, rows in zip(*batch, written, strict=True):
+        if s is not None:
+            f.flown(s, int(rows))
+    return [f.take_result() for f in batch.flights]
+
+
 def fly_batch(
     scenarios: Sequence[Scenario], check_hover: bool = True, threads: int | None = None
 ) -> list[Result]:
@@ -135,17 +173,27 @@ def fly_batch(
     Raises:
         ParameterError: a scenario's controller is not a built-in one.
     """
-    flights = [Flight(sc, check_hover=check_hover) for sc in scenarios]
-    for f in flights:
-        if not batchable(f):
-            raise ParameterError(
-                "controller", f.scenario.controller, "a batch flies built-in controllers only"
-            )
-    stretches = [(f, s) for f in flights if (s := f.stretch()) is not None]
-    written = fly_many(
-        [(s.n, f.plan, f.state, f.ctrl_kernel, s.ref, s.noise, s.wind, s.logs)
-         for f, s in stretches], threads,
-    )  # fmt: skip
-    for (f, s), rows in zip(stretches, written, strict=True):
-        f.flown(s, int(rows))
-    return [f.take_result() for f in flights]
+    batch = _set_up(scenarios, check_hover)
+    return _results(batch, _fly(batch, threads))
+
+
+def fly_batches(
+    scenarios: Sequence[Scenario], size: int, threads: int | None = None
+) -> Iterator[Result]:
+    """:func:`fly_batch` of ``scenarios`` in batches of ``size``, the results one by one in
+    input order: while a batch flies (the compiled call releases the interpreter), this
+    thread sets up the next and hands out the last one's results, so the set-up in Python
+    overlaps the flights."""
+    parts = [scenarios[i : i + size] for i in range(0, len(scenarios), size)]
+    if not parts:
+        return
+    with ThreadPoolExecutor(1, thread_name_prefix="l1lab-batch") as pool:
+        batch = _set_up(parts[0], True)
+        flying = pool.submit(_fly, batch, threads)
+        for part in parts[1:]:
+            following = _set_up(part, True)
+            done, batch = batch, following
+            written = flying.result()
+            flying = pool.submit(_fly, batch, threads)
+            yield from _results(done, written)
+        yield from _results(batch, flying.result())

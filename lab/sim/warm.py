@@ -1,13 +1,14 @@
 """Fill the compile cache once, on every core, before many processes need it.
 
-The lab's compiled code (the flight loop and everything it calls, the mass-property filter,
-the wind's shaping filter, the downwash between vehicles) takes about a minute of one core
-to compile the first time after an install or an edit; after that every process loads it
-from the cache in a few seconds (:mod:`lab._numba_cache`). A process that starts while the
-cache is still empty compiles everything itself. So a class's first ``l1lab grade`` (one
-process per submission), a test run (one worker per core, and the command-line processes
-its tests start) or a sweep started right after an install would each compile the same code
-several times over, and a time limit meant for a student's code would count the compiler.
+The lab's compiled code (the flight loop and everything it calls, the batch of flights,
+the mass-property filter, the wind's shaping filter, the downwash between vehicles) takes
+about a minute of one core to compile the first time after an install or an edit; after
+that every process loads it from the cache in a few seconds (:mod:`lab._numba_cache`). A
+process that starts while the cache is still empty compiles everything itself. So a
+class's first ``l1lab grade`` (one process per submission), a test run (one worker per
+core, and the command-line processes its tests start) or a sweep started right after an
+install would each compile the same code several times over, and a time limit meant for
+a student's code would count the compiler.
 
 :func:`warm` compiles each group of :data:`GROUPS` in a process of its own, the groups in
 parallel over the cores, so the cache is full before the work that needs it starts. Each
@@ -28,15 +29,22 @@ import numpy as np
 
 
 def _flight() -> None:
-    """The flight loop with each built-in controller stack, compiled and from Python."""
+    """The flight loop with each built-in controller stack, compiled and from Python, then
+    in a batch (:mod:`lab.sim.batch_kernel`: it calls the loop, so it comes after it)."""
+    from lab.sim.batch_kernel import fly_batch
     from lab.sim.flight import simulate
     from lab.sim.reference import Steps
     from lab.sim.scenario import Scenario
 
     ref = Steps((0.0, 0.0, 1.0), (0.02,), ((0.1, 0.0, 1.0),))
-    for controller in ("baseline", "l1_velocity", "l1_position", "l1_attitude"):
-        simulate(Scenario(reference=ref, duration=0.03, controller=controller))
-    simulate(Scenario(reference=ref, duration=0.03, controller="l1_velocity"), compiled=False)
+    flights = [
+        Scenario(reference=ref, duration=0.03, controller=controller)
+        for controller in ("baseline", "l1_velocity", "l1_position", "l1_attitude")
+    ]
+    for sc in flights:
+        simulate(sc)
+    simulate(flights[1], compiled=False)
+    fly_batch(flights[:2])
 
 
 def _model() -> None:

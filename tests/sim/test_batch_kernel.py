@@ -11,7 +11,7 @@ from lab.control.onboard import OnboardParams
 from lab.model.errors import ParameterError
 from lab.model.wind import WindParams
 from lab.sim import kernel as K
-from lab.sim.batch_kernel import fly_batch
+from lab.sim.batch_kernel import fly_batch, fly_batches
 from lab.sim.flight import simulate
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
@@ -59,3 +59,10 @@ def test_a_batch_refuses_a_controller_written_in_python():
     with pytest.raises(ParameterError, match="built-in controllers only"):
         fly_batch([Scenario(duration=0.1), sc])
     assert fly_batch([]) == []
+
+
+def test_batches_flown_while_the_next_is_set_up_keep_the_order_and_the_bits():
+    scs = [dataclasses.replace(s, duration=0.5, events=()) for s in mixed()[:-1]]
+    alone = [simulate(sc) for sc in scs]
+    for a, b in zip(alone, fly_batches(scs, 3, threads=2), strict=True):
+        same(a, b)
