@@ -21,7 +21,12 @@ Figures, each a median over repeats (machines are shared: the ratios are what co
 - ``parametric_realtime_factor``: the same flight flown by the parametric controller (its
   unscented Kalman filter of the ten mass properties on every 200 Hz sample, docs/
   estimation.md), and ``estimator_step_us``, the filter's cost per sample;
-- ``sweep_110_s``: the Fig. 7.10 sweep (110 flights of 20 s) on all local cores;
+- ``sweep_110_s``: the Fig. 7.10 sweep (110 flights of 20 s) on all local cores (one
+  compiled call per batch of built-in controllers' flights, :mod:`lab.sim.batch_kernel`);
+- ``batch_flight_seconds_per_s``: simulated flight seconds per wall second over a batch
+  of 256 benchmark flights (other seeds) flown in one compiled call on all local cores;
+  ``scaling`` holds it for batches of 1, 16 and 256 on 1 and 2 threads, and the sweep on
+  1 and 2 (keys ``batch_N_tT``, ``sweep_110_s_tT``);
 - ``ilc_lesson_s``: the whole ILC lesson;
 - ``analysis_update_ms``: one recompute of the closed-loop L1 quantities with Bode data on
   200 frequencies and the L1 norm (what the app does on a tuning change);
@@ -187,11 +192,13 @@ class BenchReport:
     estimator_step_us: float
     ratio_vs_rotorpy: float | None
     sweep_110_s: float | None
+    batch_flight_seconds_per_s: float
     ilc_lesson_s: float | None
     analysis_update_ms: float
     first_flight_s: float
     repeats: int
     quick: bool
+    scaling: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
@@ -263,6 +270,37 @@ def sweep_110_s(repeats: int = 3, workers: int | None = None) -> float:
     return _median_time(lambda: run_many(scenarios, reduce=cost, workers=workers), repeats)
 
 
+#: the batch sizes and thread counts of the batched figures
+BATCH_SIZES = (1, 16, 256)
+BATCH_THREADS = (1, 2)
+
+
+def batch_flight_seconds_per_s(
+    n_flights: int = 256, threads: int | None = None, repeats: int = 3
+) -> float:
+    """Median simulated flight seconds per wall second of ``n_flights`` benchmark flights
+    (velocity L1, seeds 0 to n - 1) flown in one :func:`~lab.sim.batch_kernel.fly_batch`
+    on ``threads`` threads (default: all cores), set-up and results included."""
+    from lab.sim.batch_kernel import fly_batch
+
+    base = benchmark_scenario("l1_velocity")
+    scenarios = [dataclasses.replace(base, seed=s) for s in range(n_flights)]
+    fly_batch(scenarios[:2], threads=threads)  # the batch's compiled call, loaded once
+    wall = _median_time(lambda: fly_batch(scenarios, threads=threads), repeats)
+    return n_flights * base.duration / wall
+
+
+def scaling(quick: bool = False) -> dict[str, float]:
+    """The batched figures on :data:`BATCH_THREADS` threads: the batch's flight seconds per
+    wall second for each of :data:`BATCH_SIZES` and the sweep's time."""
+    out = {}
+    for t in BATCH_THREADS:
+        for n in BATCH_SIZES:
+            out[f"batch_{n}_t{t}"] = batch_flight_seconds_per_s(n, t, 1 if quick else 3)
+        out[f"sweep_110_s_t{t}"] = sweep_110_s(1 if quick else 3, workers=t)
+    return out
+
+
 def ilc_lesson_s(repeats: int = 1, quick: bool = False) -> float:
     """Wall time of the whole ILC lesson (``quick`` for the shortened one)."""
     from lab.lessons.runner import run_lesson
@@ -289,6 +327,8 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
         rp = None
         notes.append("rotorpy is not installed (pip install -e '.[bench]'): no peer figure")
     sweep = sweep_110_s(repeats=1 if quick else 3)
+    batch = batch_flight_seconds_per_s(256, repeats=1 if quick else 3)
+    scaled = scaling(quick)
     ilc = ilc_lesson_s(quick=quick)
     if quick:
         notes.append("quick run: ilc_lesson_s is the shortened (--quick) lesson")
@@ -304,11 +344,13 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
         rotorpy_realtime_factor=rp,
         ratio_vs_rotorpy=None if rp is None else rt / rp,
         sweep_110_s=sweep,
+        batch_flight_seconds_per_s=batch,
         ilc_lesson_s=ilc,
         analysis_update_ms=analysis_update_ms(50 if quick else 200),
         first_flight_s=first,
         repeats=reps,
         quick=quick,
+        scaling=scaled,
         notes=notes,
     )
 
@@ -317,7 +359,8 @@ def report_targets(rep: BenchReport) -> dict[str, tuple[str, bool]]:
     """Each figure's target (what ``l1lab bench`` holds it to) and whether it is met: the
     single flight's, the plug-in path's and the ratio to rotorpy are the goals of the lab's
     speed work (on a quiet machine), the isolated plug-in's that of a controller in its own
-    process."""
+    process, the sweep's and the batch's those of flying many flights in one compiled call
+    on two cores."""
     return {
         "realtime_factor": (">= 2000x", rep.realtime_factor >= 2000),
         "plugin_realtime_factor": (">= 190x", rep.plugin_realtime_factor >= 190),
@@ -326,7 +369,8 @@ def report_targets(rep: BenchReport) -> dict[str, tuple[str, bool]]:
             ">= 450x",
             rep.ratio_vs_rotorpy is not None and rep.ratio_vs_rotorpy >= 450,
         ),
-        "sweep_110_s": ("<= 1 s", rep.sweep_110_s is not None and rep.sweep_110_s <= 1.0),
+        "sweep_110_s": ("<= 0.4 s", rep.sweep_110_s is not None and rep.sweep_110_s <= 0.4),
+        "batch_flight_seconds_per_s": (">= 6000", rep.batch_flight_seconds_per_s >= 6000),
         "ilc_lesson_s": ("<= 5 s", rep.ilc_lesson_s is not None and rep.ilc_lesson_s <= 5.0),
         "analysis_update_ms": ("<= 10 ms", rep.analysis_update_ms <= 10.0),
     }
@@ -386,6 +430,16 @@ def report_rows(rep: BenchReport) -> list[tuple[str, str, str, str]]:
         ("rotorpy_realtime_factor", "the same flight in rotorpy", rep.rotorpy_realtime_factor, "x"),
         ("ratio_vs_rotorpy", "lab / rotorpy", rep.ratio_vs_rotorpy, "x"),
         ("sweep_110_s", "Fig. 7.10 sweep, 110 flights of 20 s", rep.sweep_110_s, "s"),
+        (
+            "batch_flight_seconds_per_s",
+            "flight seconds per wall second, a batch of 256 in one call",
+            rep.batch_flight_seconds_per_s,
+            "",
+        ),
+        *(
+            (f"scaling.{k}", "the same on T threads", v, "s" if k.startswith("sweep") else "")
+            for k, v in rep.scaling.items()
+        ),
         ("ilc_lesson_s", "the whole ILC lesson", rep.ilc_lesson_s, "s"),
         ("analysis_update_ms", "closed-loop L1 recompute + Bode", rep.analysis_update_ms, "ms"),
         ("first_flight_s", "first flight (compile or cache load)", rep.first_flight_s, "s"),
