@@ -385,6 +385,14 @@ def _shown(v: float | None, unit: str) -> str:
     return f"{v:,.0f}x" if unit == "x" else f"{v:.3g} {unit}"
 
 
+def _scaling_what(key: str) -> str:
+    """What a :func:`scaling` figure measures, from its key (``batch_N_tT``, ``sweep_110_s_tT``)."""
+    *what, threads = key.split("_")
+    if what[0] == "sweep":
+        return f"the sweep on {threads[1:]} thread(s)"
+    return f"flight s per s, {what[1]} flight(s) in one call on {threads[1:]} thread(s)"
+
+
 def report_rows(rep: BenchReport) -> list[tuple[str, str, str, str]]:
     """The report's table: each figure with what it measures, its value, target, whether met."""
     targets: dict[str, tuple[str, bool | None]] = dict(report_targets(rep))
@@ -437,7 +445,7 @@ def report_rows(rep: BenchReport) -> list[tuple[str, str, str, str]]:
             "",
         ),
         *(
-            (f"scaling.{k}", "the same on T threads", v, "s" if k.startswith("sweep") else "")
+            (f"scaling.{k}", _scaling_what(k), v, "s" if k.startswith("sweep") else "")
             for k, v in rep.scaling.items()
         ),
         ("ilc_lesson_s", "the whole ILC lesson", rep.ilc_lesson_s, "s"),
