@@ -242,6 +242,19 @@ class FlightLog(NamedTuple):
     sig: np.ndarray
 
 
+class Stretch(NamedTuple):
+    """A stretch of flight to fly from step ``k0``: ``n`` steps, the first sensor sample
+    ``j0``, the loop's rows (:func:`lab.sim.kernel.advance`) and the log it fills."""
+
+    k0: int
+    n: int
+    j0: int
+    ref: np.ndarray
+    noise: np.ndarray
+    wind: np.ndarray
+    logs: FlightLog
+
+
 @njit(cache=True, inline="always")
 def sense(x: np.ndarray, noise: np.ndarray, out: np.ndarray) -> None:
     """Motion-capture output of the truth: position_I, Euler, velocity_I, omega_B, plus noise
@@ -310,13 +323,6 @@ def thrust_factor(full: float, thrust_loss_rate: float, t0: float, t: float) -> 
     [1/s] since: ``max(0, full - rate (t - t0))`` (an empty battery gives none)."""
     f = full - thrust_loss_rate * (t - t0)
     return f if f > 0.0 else 0.0
-
-
-@njit(cache=True)
-def battery_factor(thrust_loss_rate: float, t: float) -> float:
-    """:func:`thrust_factor` of a flight that started on a full battery:
-    ``max(0, 1 - rate t)``."""
-    return thrust_factor(1.0, thrust_loss_rate, 0.0, t)
 
 
 @njit(cache=True, inline="always")

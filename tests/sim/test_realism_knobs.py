@@ -14,7 +14,7 @@ from lab.model.errors import ParameterError
 from lab.schema.airframe import load_airframe
 from lab.sim.command_link import LINK_STREAM
 from lab.sim.flight import Flight, simulate
-from lab.sim.kernel import battery_factor
+from lab.sim.kernel import thrust_factor
 from lab.sim.reference import Hold
 from lab.sim.scenario import Scenario
 from lab.sim.scenario_file import ScenarioFileError, scenario_from_text
@@ -59,8 +59,12 @@ def test_a_sagging_battery_gives_the_closed_form_thrust_and_climb():
 
 
 def test_an_empty_battery_gives_no_thrust():
-    assert battery_factor(1.0 / 60.0, 30.0) == 0.5
-    assert battery_factor(1.0 / 60.0, 90.0) == 0.0
+    # a full battery at t = 0 losing a sixtieth of its thrust a second
+    assert thrust_factor(1.0, 1.0 / 60.0, 0.0, 30.0) == 0.5
+    assert thrust_factor(1.0, 1.0 / 60.0, 0.0, 90.0) == 0.0
+    # a live change at t = 30 s on half the thrust, losing a thirtieth a second
+    assert thrust_factor(0.5, 1.0 / 30.0, 30.0, 39.0) == pytest.approx(0.2)
+    assert thrust_factor(0.5, 1.0 / 30.0, 30.0, 50.0) == 0.0
 
 
 def test_battery_sag_is_refused_out_of_its_bounds():
