@@ -94,6 +94,15 @@ def advance_many(batch: Any, written: np.ndarray) -> None:
         written[i] = advance(n, plan, state, controller, ref, noise, wind, log)
 
 
+def batch_of(args: Sequence[tuple[Any, ...]]) -> Any:
+    """The typed list of flights ``args`` (each the eight arguments of
+    :func:`~lab.sim.kernel.advance`, of one set of types; at least one)."""
+    batch = _batch_of(*args[0])
+    for a in args[1:]:
+        _add(batch, *a)
+    return batch
+
+
 def fly_many(args: Sequence[tuple[Any, ...]], threads: int | None = None) -> np.ndarray:
     """Fly each ``args[i]`` (the eight arguments of :func:`~lab.sim.kernel.advance`) in one
     parallel call on ``threads`` threads (default: numba's, one per core); return the log
@@ -102,9 +111,7 @@ def fly_many(args: Sequence[tuple[Any, ...]], threads: int | None = None) -> np.
     written = np.zeros(len(args), dtype=np.int64)
     if not args:
         return written
-    batch = _batch_of(*args[0])
-    for a in args[1:]:
-        _add(batch, *a)
+    batch = batch_of(args)
     with _LOCK:
         before = numba.get_num_threads()
         numba.set_num_threads(min(threads or before, config.NUMBA_NUM_THREADS))

@@ -21,6 +21,12 @@ reason (ground, divergence, its controller) stops the others (``STOP_FLEET``) at
 the chunk it stopped in.
 
 A fleet with the downwash off is the same flights flown one by one, bit for bit (tests).
+
+When every vehicle's controller is stepped by the kernel (a built-in one, nobody observing:
+:func:`lab.sim.batch_kernel.batchable`), :meth:`FleetFlight.advance` flies the whole
+stretch in one compiled call (:func:`lab.sim.fleet_kernel.fly_fleet`: the same chunks, the
+same downwash, the same checks, the same numbers bit for bit); a controller stepped from
+Python, an observer or ``compiled=False`` flies the chunks from Python.
 """
 
 from __future__ import annotations
@@ -36,10 +42,22 @@ from lab.control.interface import Controller
 from lab.model.downwash import DownwashParams, RotorDiscs, downwash_into
 from lab.model.errors import ParameterError
 from lab.model.layout import EUL, POS
+from lab.model.records import records
 from lab.model.rotation import C_IB
 from lab.output import json_text
 from lab.sim import kernel as K
+from lab.sim.batch_kernel import batch_of, batchable
+from lab.sim.fleet_kernel import (
+    FleetPlan,
+    FleetRecord,
+    body_components,
+    clearance,
+    disc_centres_into,
+    fly_fleet,
+    total_thrust,
+)
 from lab.sim.flight import Flight
+from lab.sim.live_truth import pulse_row
 from lab.sim.result import Result
 from lab.sim.scenario import Scenario
 
@@ -59,8 +77,9 @@ def _discs(sc: Scenario, where: str) -> RotorDiscs:
 
 def disc_centres(x: np.ndarray, discs: RotorDiscs) -> np.ndarray:
     """The rotor disc centres [m, F_I] of a vehicle in state ``x`` (n, 3)."""
-    C = C_IB(x[EUL][0], x[EUL][1], x[EUL][2])
-    return np.asarray(x[POS] + discs.positions_B @ C.T)
+    out = np.empty_like(discs.positions_B)
+    disc_centres_into(x, discs.positions_B, out)
+    return out
 
 
 def clearances(centres: list[np.ndarray], discs: list[RotorDiscs]) -> np.ndarray:
@@ -71,8 +90,9 @@ def clearances(centres: list[np.ndarray], discs: list[RotorDiscs]) -> np.ndarray
     out = np.full((n, n), np.inf)
     for i in range(n):
         for j in range(i + 1, n):
-            d = np.linalg.norm(centres[i][:, None, :] - centres[j][None, :, :], axis=2)
-            out[i, j] = out[j, i] = float(d.min()) - discs[i].radius - discs[j].radius
+            out[i, j] = out[j, i] = clearance(
+                centres[i], centres[j], discs[i].radius, discs[j].radius
+            )
     return out
 
 
@@ -194,8 +214,11 @@ class FleetFlight:
         self.collision: tuple[int, int, float] | None = None
         #: the vehicle that stopped the fleet, by index
         self.stopped_by: int | None = None
+        #: the chunks' start times [s], and the downwash over them in blocks (m, N, 6)
         self._times: list[float] = []
         self._wrenches: list[np.ndarray] = []
+        #: fly built-in controllers' stretches in one compiled call (see _compiled)
+        self.compiled = compiled
         self.min_clearance = math.inf
 
     @property
@@ -215,7 +238,7 @@ class FleetFlight:
             return out
         xs = [f.x for f in self.flights]
         Cs = [C_IB(x[EUL][0], x[EUL][1], x[EUL][2]) for x in xs]
-        thrust = [float(np.sum(f.F_act)) for f in self.flights]
+        thrust = [total_thrust(f.F_act) for f in self.flights]
         one = np.zeros(6)
         for j in range(n):  # target
             for i in range(n):  # source
@@ -256,22 +279,83 @@ class FleetFlight:
         end = min(first.n_total, k0 + n)
         if self.min_clearance == math.inf:
             self._check_collision()
+        if self.running and end > k0 and self._compiled():
+            self._fly_compiled(None if seconds is None else (end - k0) * self.dt)
+            return int(first.state.clock.step[0]) - k0
         while self.running and int(first.state.clock.step[0]) < end:
             k = int(first.state.clock.step[0])
             steps = min(self.chunk, end - k)
             w = self.wrenches()
             if self.keep_logs:
                 self._times.append(self.t)
-                self._wrenches.append(w)
+                self._wrenches.append(w[None])
             for f, wj in zip(self.flights, w, strict=True):
                 if np.any(wj):
                     C = C_IB(f.x[EUL][0], f.x[EUL][1], f.x[EUL][2])
-                    f.push(wj[:3], C.T @ wj[3:], steps * self.dt)
+                    torque = np.empty(3)
+                    body_components(C, wj[3:], torque)
+                    f.push(wj[:3], torque, steps * self.dt)
                 f.advance(steps * self.dt)
             self._check_stops()
             if self.stopped_by is None:
                 self._check_collision()
         return int(first.state.clock.step[0]) - k0
+
+    def _compiled(self) -> bool:
+        """Whether the next stretch flies in one compiled call: every controller stepped by
+        the kernel, nobody observing, every vehicle with as many rotor discs."""
+        return (
+            self.compiled
+            and all(batchable(f) for f in self.flights)
+            and len({d.positions_B.shape for d in self.discs}) == 1
+        )
+
+    def _fly_compiled(self, seconds: float | None) -> None:
+        """Fly the next ``seconds`` (None: to the end) in one call of
+        :func:`~lab.sim.fleet_kernel.fly_fleet`: each flight's stretch set up, its plan
+        given a pulse row for the downwash, then what was flown kept."""
+        n = len(self.flights)
+        stretches = [f.stretch(seconds) for f in self.flights]
+        spare = pulse_row(0, 0, np.zeros(3), np.zeros(3))
+        for f in self.flights:
+            fill = np.concatenate([f.plan.pulses, spare])
+            f.plan = f.plan._replace(pulses=records(K.PULSE, fill=fill))
+        batch = batch_of(
+            [(s.n, f.plan, f.state, f.ctrl_kernel, s.ref, s.noise, s.wind, s.logs)
+             for f, s in zip(self.flights, stretches, strict=True) if s is not None]
+        )  # fmt: skip
+        m = -(-stretches[0].n // self.chunk) if self.keep_logs and stretches[0] else 0
+        rec = FleetRecord(
+            np.empty(m), np.empty((m, n, 6)), np.zeros(n, dtype=np.int64),
+            np.array([0, -1, -1, -1]), np.array([self.min_clearance, 0.0]),
+        )  # fmt: skip
+        plan = FleetPlan(
+            self.params, self.fleet.downwash.enabled and n >= 2,
+            np.stack([d.positions_B for d in self.discs]),
+            np.array([d.radius for d in self.discs]), self.chunk, self.dt,
+        )  # fmt: skip
+        fly_fleet(batch, plan, rec)
+        self._keep(stretches, rec)
+
+    def _keep(self, stretches: list[Any], rec: FleetRecord) -> None:
+        """Keep what :func:`~lab.sim.fleet_kernel.fly_fleet` flew and recorded (the
+        flights' logs and the downwash, the stop, the collision, the clearance); the
+        downwash's pulse row goes from each plan with every other pulse over by now."""
+        k = int(self.flights[0].state.clock.step[0])
+        for f, s, rows in zip(self.flights, stretches, rec.written, strict=True):
+            pulses = f.plan.pulses
+            f.plan = f.plan._replace(pulses=records(K.PULSE, fill=pulses[pulses["k_end"] > k]))
+            if s is not None:
+                f.flown(s, int(rows))
+        chunks, stopped, a, b = (int(v) for v in rec.status)
+        if self.keep_logs:
+            self._times.extend(rec.t[:chunks].tolist())
+            self._wrenches.append(rec.wrench[:chunks])
+        self.min_clearance = float(rec.clearance[0])
+        if stopped >= 0:
+            self.stopped_by = stopped
+        if a >= 0:
+            self.collision = (a, b, float(rec.clearance[1]))
 
     @property
     def stop_code(self) -> int:
@@ -306,7 +390,7 @@ class FleetFlight:
             stop_reason=self.stop_reason,
             collision=None if self.collision is None else self.collision[:2],
             downwash_t=np.array(self._times),
-            downwash=np.array(self._wrenches).reshape(-1, n, 6),
+            downwash=np.concatenate(self._wrenches) if self._wrenches else np.zeros((0, n, 6)),
             min_clearance=self.min_clearance,
         )
 

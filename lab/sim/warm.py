@@ -1,10 +1,11 @@
 """Fill the compile cache once, on every core, before many processes need it.
 
 The lab's compiled code (the flight loop and everything it calls, the batch of flights,
-the mass-property filter, the wind's shaping filter, the downwash between vehicles) takes
-about a minute of one core to compile the first time after an install or an edit; after
-that every process loads it from the cache in a few seconds (:mod:`lab._numba_cache`). A
-process that starts while the cache is still empty compiles everything itself. So a
+the mass-property filter, the wind's shaping filter, the downwash between vehicles, the
+fleet's loop) takes a few minutes of one core to compile the first time after an install
+or an edit; after that every process loads it from the cache in a few seconds
+(:mod:`lab._numba_cache`). A process that starts while the cache is still empty compiles
+everything itself. So a
 class's first ``l1lab grade`` (one process per submission), a test run (one worker per
 core, and the command-line processes its tests start) or a sweep started right after an
 install would each compile the same code several times over, and a time limit meant for
@@ -102,6 +103,24 @@ def _downwash() -> None:
     downwash(np.array([0.0, 0.0, 1.5]), eye, discs, 5.0, np.array([0.1, 0.0, 1.0]), eye, discs)
 
 
+def _fleet() -> None:
+    """A fleet of two, one in the other's downwash: its stretch in one compiled call
+    (:mod:`lab.sim.fleet_kernel`, which calls the flight loop) and its chunks from Python
+    (the helpers both share)."""
+    import dataclasses
+
+    from lab.sim.fleet import Fleet, FleetFlight
+    from lab.sim.reference import Hold, Offset
+    from lab.sim.scenario import Scenario
+
+    upper = Scenario(reference=Hold((0.0, 0.0, 1.5)), duration=0.03)
+    lower = dataclasses.replace(upper, seed=1, reference=Offset(upper.reference, (0, 0, -0.6)))
+    for compiled in (True, False):
+        flight = FleetFlight(Fleet((upper, lower)))
+        flight.compiled = compiled
+        flight.advance()
+
+
 #: what is compiled, in groups that compile apart from each other (the flight first: it is
 #: the longest, so it starts at once on a core of its own)
 GROUPS: dict[str, Callable[[], None]] = {
@@ -110,6 +129,7 @@ GROUPS: dict[str, Callable[[], None]] = {
     "wind": _wind,
     "model": _model,
     "downwash": _downwash,
+    "fleet": _fleet,
 }
 
 
