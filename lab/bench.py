@@ -27,6 +27,10 @@ Figures, each a median over repeats (machines are shared: the ratios are what co
   of 256 benchmark flights (other seeds) flown in one compiled call on all local cores;
   ``scaling`` holds it for batches of 1, 16 and 256 on 1 and 2 threads, and the sweep on
   1 and 2 (keys ``batch_N_tT``, ``sweep_110_s_tT``);
+- ``formation_realtime_factor``: simulated seconds of a fleet per wall second: the 12 s
+  of ``formation-stack``'s three AR.Drones and a fourth beside the middle one (four
+  vehicles, the downwash on, :func:`formation_fleet`), flown to the end by
+  :func:`lab.sim.fleet.simulate_fleet`, set-up and results included;
 - ``ilc_lesson_s``: the whole ILC lesson;
 - ``analysis_update_ms``: one recompute of the closed-loop L1 quantities with Bode data on
   200 frequencies and the L1 norm (what the app does on a tuning change);
@@ -47,9 +51,11 @@ import numpy as np
 from lab.control.interface import Command, Controller, Signal
 from lab.control.parametric import Parametric, ParametricParams
 from lab.model.wind import WindParams
+from lab.sim.fleet import Fleet, simulate_fleet
 from lab.sim.flight import simulate
-from lab.sim.reference import Steps
+from lab.sim.reference import Offset, Steps
 from lab.sim.scenario import Scenario
+from lab.sim.scenario_file import load_fleet
 
 
 def benchmark_scenario(
@@ -193,6 +199,7 @@ class BenchReport:
     ratio_vs_rotorpy: float | None
     sweep_110_s: float | None
     batch_flight_seconds_per_s: float
+    formation_realtime_factor: float
     ilc_lesson_s: float | None
     analysis_update_ms: float
     first_flight_s: float
@@ -301,6 +308,29 @@ def scaling(quick: bool = False) -> dict[str, float]:
     return out
 
 
+def formation_fleet() -> Fleet:
+    """The benchmark fleet: ``formation-stack``'s three AR.Drones (1 m apart in height,
+    each 0.5 m beside the one above) and a fourth flying the middle one's stack 1 m below
+    the top one and 0.5 m on its other side (offset (-0.5, 0, -1) m, F_I), downwash on."""
+    stack = load_fleet("formation-stack")
+    top, middle = stack.scenarios[0], stack.scenarios[1]
+    fourth = dataclasses.replace(
+        middle, seed=top.seed + 3, reference=Offset(top.reference, (-0.5, 0.0, -1.0))
+    )
+    return Fleet(
+        (*stack.scenarios, fourth), (*stack.names, "fourth"), stack.downwash, "formation-four"
+    )
+
+
+def formation_realtime_factor(repeats: int = 3) -> float:
+    """Median simulated seconds per wall second of :func:`formation_fleet` flown to its end."""
+    fleet = formation_fleet()
+    simulate_fleet(dataclasses.replace(fleet, scenarios=tuple(
+        dataclasses.replace(sc, duration=0.05) for sc in fleet.scenarios
+    )))  # fmt: skip  # the compiled code, loaded once
+    return fleet.scenarios[0].duration / _median_time(lambda: simulate_fleet(fleet), repeats)
+
+
 def ilc_lesson_s(repeats: int = 1, quick: bool = False) -> float:
     """Wall time of the whole ILC lesson (``quick`` for the shortened one)."""
     from lab.lessons.runner import run_lesson
@@ -329,6 +359,7 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
     sweep = sweep_110_s(repeats=1 if quick else 3)
     batch = batch_flight_seconds_per_s(256, repeats=1 if quick else 3)
     scaled = scaling(quick)
+    formation = formation_realtime_factor(1 if quick else 3)
     ilc = ilc_lesson_s(quick=quick)
     if quick:
         notes.append("quick run: ilc_lesson_s is the shortened (--quick) lesson")
@@ -345,6 +376,7 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> BenchRepor
         ratio_vs_rotorpy=None if rp is None else rt / rp,
         sweep_110_s=sweep,
         batch_flight_seconds_per_s=batch,
+        formation_realtime_factor=formation,
         ilc_lesson_s=ilc,
         analysis_update_ms=analysis_update_ms(50 if quick else 200),
         first_flight_s=first,
@@ -360,7 +392,7 @@ def report_targets(rep: BenchReport) -> dict[str, tuple[str, bool]]:
     single flight's, the plug-in path's and the ratio to rotorpy are the goals of the lab's
     speed work (on a quiet machine), the isolated plug-in's that of a controller in its own
     process, the sweep's and the batch's those of flying many flights in one compiled call
-    on two cores."""
+    on two cores, the formation's that of flying a fleet in one compiled call."""
     return {
         "realtime_factor": (">= 2000x", rep.realtime_factor >= 2000),
         "plugin_realtime_factor": (">= 190x", rep.plugin_realtime_factor >= 190),
@@ -371,6 +403,7 @@ def report_targets(rep: BenchReport) -> dict[str, tuple[str, bool]]:
         ),
         "sweep_110_s": ("<= 0.4 s", rep.sweep_110_s is not None and rep.sweep_110_s <= 0.4),
         "batch_flight_seconds_per_s": (">= 6000", rep.batch_flight_seconds_per_s >= 6000),
+        "formation_realtime_factor": (">= 300x", rep.formation_realtime_factor >= 300),
         "ilc_lesson_s": ("<= 5 s", rep.ilc_lesson_s is not None and rep.ilc_lesson_s <= 5.0),
         "analysis_update_ms": ("<= 10 ms", rep.analysis_update_ms <= 10.0),
     }
@@ -447,6 +480,12 @@ def report_rows(rep: BenchReport) -> list[tuple[str, str, str, str]]:
         *(
             (f"scaling.{k}", _scaling_what(k), v, "s" if k.startswith("sweep") else "")
             for k, v in rep.scaling.items()
+        ),
+        (
+            "formation_realtime_factor",
+            "a fleet of 4 AR.Drones in one another's downwash",
+            rep.formation_realtime_factor,
+            "x",
         ),
         ("ilc_lesson_s", "the whole ILC lesson", rep.ilc_lesson_s, "s"),
         ("analysis_update_ms", "closed-loop L1 recompute + Bode", rep.analysis_update_ms, "ms"),
