@@ -303,7 +303,8 @@ class FleetFlight:
 
     def _compiled(self) -> bool:
         """Whether the next stretch flies in one compiled call: every controller stepped by
-        the kernel, nobody observing, every vehicle with as many rotor discs."""
+        the kernel, nobody observing, every vehicle with as many rotor discs (the loop's
+        arguments of such flights are of one set of types, as a batch's are)."""
         return (
             self.compiled
             and all(batchable(f) for f in self.flights)
@@ -340,11 +341,9 @@ class FleetFlight:
     def _keep(self, stretches: list[Any], rec: FleetRecord) -> None:
         """Keep what :func:`~lab.sim.fleet_kernel.fly_fleet` flew and recorded (the
         flights' logs and the downwash, the stop, the collision, the clearance); the
-        downwash's pulse row goes from each plan with every other pulse over by now."""
-        k = int(self.flights[0].state.clock.step[0])
+        downwash's pulse row, the last, goes from each plan."""
         for f, s, rows in zip(self.flights, stretches, rec.written, strict=True):
-            pulses = f.plan.pulses
-            f.plan = f.plan._replace(pulses=records(K.PULSE, fill=pulses[pulses["k_end"] > k]))
+            f.plan = f.plan._replace(pulses=f.plan.pulses[:-1])
             if s is not None:
                 f.flown(s, int(rows))
         chunks, stopped, a, b = (int(v) for v in rec.status)
