@@ -181,7 +181,9 @@ class FleetFlight:
         fleet: what to fly.
         check_hover: as :class:`~lab.sim.flight.Flight`'s.
         controllers: fly these instead of the scenarios' (one per vehicle, None: its own).
-        compiled: as :class:`~lab.sim.flight.Flight`'s.
+        compiled: as :class:`~lab.sim.flight.Flight`'s; True also flies each stretch of
+            built-in controllers in one compiled call (:attr:`compiled`, False: the chunks
+            from Python; the same flight, bit for bit).
         keep_logs: as :class:`~lab.sim.flight.Flight`'s; False also keeps no record of the
             downwash (a live fleet of the browser app flies for an hour: each flight's
             ``last_logs`` and :meth:`wrenches` are what it shows).
@@ -307,7 +309,7 @@ class FleetFlight:
         arguments of such flights are of one set of types, as a batch's are)."""
         return (
             self.compiled
-            and all(batchable(f) for f in self.flights)
+            and all(batchable(f) and f.running for f in self.flights)
             and len({d.positions_B.shape for d in self.discs}) == 1
         )
 

@@ -1,15 +1,14 @@
 """Fill the compile cache once, on every core, before many processes need it.
 
-The lab's compiled code (the flight loop and everything it calls, the batch of flights,
-the mass-property filter, the wind's shaping filter, the downwash between vehicles, the
-fleet's loop) takes a few minutes of one core to compile the first time after an install
-or an edit; after that every process loads it from the cache in a few seconds
+The lab's compiled code (the flight loop and everything it calls, the batch of flights, the
+mass-property filter, the wind's shaping filter, the downwash between vehicles, the fleet's
+loop) takes a few minutes of one core to compile the first time after an install or an
+edit; after that every process loads it from the cache in a few seconds
 (:mod:`lab._numba_cache`). A process that starts while the cache is still empty compiles
-everything itself. So a
-class's first ``l1lab grade`` (one process per submission), a test run (one worker per
-core, and the command-line processes its tests start) or a sweep started right after an
-install would each compile the same code several times over, and a time limit meant for
-a student's code would count the compiler.
+everything itself. So a class's first ``l1lab grade`` (one process per submission), a test
+run (one worker per core, and the command-line processes its tests start) or a sweep
+started right after an install would each compile the same code several times over, and a
+time limit meant for a student's code would count the compiler.
 
 :func:`warm` compiles each group of :data:`GROUPS` in a process of its own, the groups in
 parallel over the cores, so the cache is full before the work that needs it starts. Each
