@@ -22,8 +22,11 @@ by the helpers here, which that loop calls too (:func:`disc_centres_into`,
 
 from __future__ import annotations
 
+import math
+from fractions import Fraction
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, types
 from numba.extending import intrinsic
@@ -36,10 +39,18 @@ from lab.sim import kernel as K
 from lab.sim.kernel import advance
 
 
-@intrinsic
-def _fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
-    """``a b + c`` rounded once (LLVM's ``llvm.fma``: the machine's fused multiply-add, or
-    its exact emulation)."""
+def fma_exact(a: float, b: float, c: float) -> float:
+    """``a b + c`` rounded once, in plain Python: exact rational arithmetic, then one
+    rounding to the nearest float (what ``llvm.fma`` gives). The uncompiled path's
+    :func:`fma` (``NUMBA_DISABLE_JIT=1``); non-finite inputs take the plain expression."""
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return a * b + c
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def _fma_intrinsic(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+    """``a b + c`` rounded once in compiled code (LLVM's ``llvm.fma``: the machine's fused
+    multiply-add, or its exact emulation)."""
     sig = types.float64(types.float64, types.float64, types.float64)
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
@@ -48,6 +59,11 @@ def _fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
         return builder.call(fn, args)
 
     return sig, codegen
+
+
+#: ``a b + c`` rounded once: LLVM's fused multiply-add in compiled code, its exact Python
+#: twin when nothing is compiled (an intrinsic cannot run as Python)
+fma = fma_exact if numba.config.DISABLE_JIT else intrinsic(_fma_intrinsic)
 
 
 @njit(cache=True)
@@ -76,9 +92,7 @@ def disc_centres_into(x: np.ndarray, discs_B: np.ndarray, out: np.ndarray) -> No
     C = C_IB(x[PHI], x[THETA], x[PSI])
     for q in range(discs_B.shape[0]):
         for c in range(3):
-            rot = _fma(
-                discs_B[q, 2], C[c, 2], _fma(discs_B[q, 1], C[c, 1], discs_B[q, 0] * C[c, 0])
-            )
+            rot = fma(discs_B[q, 2], C[c, 2], fma(discs_B[q, 1], C[c, 1], discs_B[q, 0] * C[c, 0]))
             out[q, c] = x[c] + rot
 
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from lab.sim.flight import simulate
 from lab.sim.reference import Steps
@@ -57,3 +58,35 @@ def _agree(controller: str, py: dict) -> None:
         atol = roundoff(np.max(np.abs(ours)), 256 * steps)
         assert_close(ours, theirs, atol, f"{controller}: {name}")
     assert np.ptp(compiled.cmd[:, 1]) > 1e-2  # the controller answered the step (pitch [rad])
+
+
+FLEET_SCRIPT = """
+import json
+from lab.sim.fleet import Fleet, simulate_fleet
+from lab.sim.reference import Hold
+from lab.sim.scenario import Scenario
+upper = Scenario(reference=Hold((0.0, 0.0, 2.0)), duration=0.3, seed=1)
+lower = Scenario(reference=Hold((0.1, 0.0, 1.4)), duration=0.3, seed=2)
+f = simulate_fleet(Fleet((upper, lower), ("upper", "lower")))
+print(json.dumps({"x": f.results[1].x.tolist(), "downwash": f.downwash.tolist(),
+                  "clearance": f.min_clearance}))
+"""
+
+
+def test_a_fleet_flies_the_same_uncompiled():
+    """A pair in each other's downwash, flown compiled (one call per stretch) and as plain
+    Python: the fleet's own compiled helpers (the disc centres' fused multiply-adds among
+    them) run uncompiled too, and the flights agree."""
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    proc = subprocess.run(
+        [sys.executable, "-c", FLEET_SCRIPT], capture_output=True, text=True, env=env, check=True
+    )
+    py = json.loads(proc.stdout)
+    namespace: dict = {}
+    exec(FLEET_SCRIPT.replace("print(", "out = ("), namespace)
+    ours = json.loads(namespace["out"])
+    assert np.min(np.asarray(ours["downwash"])[:, 1, 2]) < -0.5  # the lower one is pushed
+    for key in ("x", "downwash"):
+        a, b = np.asarray(ours[key]), np.asarray(py[key])
+        assert_close(a, b, roundoff(np.max(np.abs(a)), 256 * 300), key)
+    assert ours["clearance"] == pytest.approx(py["clearance"], abs=1e-9)

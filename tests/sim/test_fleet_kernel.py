@@ -7,11 +7,15 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numba import njit
 
 import lab.sim.fleet as fleet_module
 from lab.model.downwash import DownwashParams
 from lab.sim import kernel as K
 from lab.sim.fleet import Fleet, FleetFlight, FleetResult
+from lab.sim.fleet_kernel import fma, fma_exact
 from lab.sim.reference import Hold, Steps
 from lab.sim.scenario_file import load_fleet, load_scenario
 
@@ -119,3 +123,24 @@ def test_a_controller_in_python_keeps_the_chunks_from_python(calls, hover):
     flight = FleetFlight(fleet, compiled=False)
     flight.advance(0.1)
     assert calls[0] == 0 and flight.t == pytest.approx(0.1)
+
+
+# ------------------------------------------------------------------ the fused multiply-add
+@njit
+def _compiled_fma(a: float, b: float, c: float) -> float:
+    return fma(a, b, c)
+
+
+def test_the_fused_multiply_add_rounds_once():
+    """(1 + 2^-30)^2 - (1 + 2^-29) is exactly 2^-60: a product rounded before the sum loses
+    it (0.0), one rounding keeps it, compiled and in Python alike."""
+    a, c = 1.0 + 2.0**-30, -(1.0 + 2.0**-29)
+    assert a * a + c == 0.0
+    assert _compiled_fma(a, a, c) == fma_exact(a, a, c) == 2.0**-60
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(*[st.floats(-1e150, 1e150, allow_subnormal=False)] * 3))
+def test_the_python_fused_multiply_add_is_llvms(abc):
+    """The uncompiled path's fma (exact rationals, one rounding) equals LLVM's, bit for bit."""
+    assert _compiled_fma(*abc) == fma_exact(*abc)
