@@ -56,6 +56,9 @@ PRESSURE_COEFFICIENT = 1.66
 #: the model's stated accuracy against its anchors, Neural-Swarm2's forces below a hovering
 #: Crazyflie from 0.2 m to 1 m: within 15 % (docs/downwash.md §4)
 ACCURACY = 0.15
+#: the anchors: Neural-Swarm2's learned downwash force below a hovering Crazyflie, as
+#: (separation below it [m], downward force [grams-force]) (docs/downwash.md §4)
+ANCHORS_G = ((0.2, 8.0), (0.25, 8.0), (0.3, 8.0), (0.5, 5.9), (1.0, 2.2))
 #: the packed parameters' layout: enabled (1 or 0), C_p, k, L / D
 PARAMS_SIZE = 4
 #: a jet narrower than 1/20 of a disc is widened to 1/20 of it (only its edge blurs, over

@@ -9,6 +9,7 @@ import pytest
 
 from lab.lessons.lesson_file import load_lesson
 from lab.lessons.runner import run_lesson
+from lab.model.downwash import ACCURACY
 from lab.model.errors import ParameterError
 
 VARIANTS = {"baseline", "l1_position", "l1_velocity", "l1_attitude"}
@@ -54,4 +55,40 @@ def test_a_separation_that_puts_the_lower_vehicle_in_the_ground_is_refused(tmp_p
     path = tmp_path / "f.md"
     path.write_text(src.replace("separations = [0.4,", "separations = [2.5,", 1))
     with pytest.raises(ParameterError, match=r"separations\[0\].*ground"):
+        load_lesson(str(path))
+
+
+def test_two_crazyflies_feel_neural_swarm2s_push_and_it_adds_error(quick):
+    """The Crazyflie pair (issue 26, with [4/6]'s Crazyflie): directly under the upper one's
+    path, the flight's peak downwash is Neural-Swarm2's published force within the model's
+    stated accuracy at each separation, falls with the separation, and adds error."""
+    data, out = quick
+    cf = data["metrics"]["crazyflie"]
+    assert cf["separations_m"] == [0.3, 0.5, 1.0]
+    assert cf["published_g"] == [8.0, 5.9, 2.2]
+    for peak, published in zip(cf["downwash_peak_g"], cf["published_g"], strict=True):
+        assert abs(peak - published) <= ACCURACY * published, (peak, published)
+    assert cf["downwash_peak_g"] == sorted(cf["downwash_peak_g"], reverse=True)
+    for v in VARIANTS:
+        assert cf["completed"][v] == [1, 1, 1], v
+        assert cf["mean_error_m"][v][0] > cf["mean_error_alone_m"][v], v
+    assert set(cf["sigma_hat_peak"]) == VARIANTS - {"baseline"}
+    assert "crazyflie.png" in {p.name for p in out.iterdir()}
+    assert any(n.startswith("Two Crazyflies: ") for n in data["notes"])
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ("crazyflie_separations = [0.3,", "crazyflie_separations = [1.5,",
+         r"crazyflie_separations\[0\].*ground"),
+        ('crazyflie = "crazyflie-formation"', 'crazyflie = "no-such-scenario"', r"crazyflie\b"),
+    ],
+)  # fmt: skip
+def test_a_crazyflie_pair_it_cannot_fly_is_refused(tmp_path, old, new, match):
+    src = load_lesson("formation").path.read_text()
+    assert old in src
+    path = tmp_path / "f.md"
+    path.write_text(src.replace(old, new, 1))
+    with pytest.raises(ParameterError, match=match):
         load_lesson(str(path))

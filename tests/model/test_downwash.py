@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation
 from lab.model.airframe import Rotor
 from lab.model.downwash import (
     ACCURACY,
+    ANCHORS_G,
     PRESSURE_COEFFICIENT,
     SPREAD,
     DownwashParams,
@@ -51,10 +52,7 @@ def _wrench(dz, dxy=(0.0, 0.0), src=CF, dst=CF, C_s=EYE, C_t=EYE, thrust=None, p
 
 
 # ------------------------------------------------------------------ the anchors
-@pytest.mark.parametrize(
-    ("dz", "grams"),
-    [(0.2, 8.0), (0.25, 8.0), (0.3, 8.0), (0.5, 5.9), (1.0, 2.2)],
-)
+@pytest.mark.parametrize(("dz", "grams"), ANCHORS_G)
 def test_below_a_hovering_crazyflie_the_force_is_neural_swarm2s(dz, grams):
     """Neural-Swarm2's learned model: about -8 g 0.2-0.3 m below a hovering Crazyflie,
     -5.9 g at 0.5 m, -2.2 g at 1.0 m (docs/downwash.md §4), within the stated 15 %."""
@@ -93,6 +91,15 @@ def test_the_table_of_the_docs_is_the_models():
         ):
             digits = len(f"{stated}".split(".")[1]) if stated % 1 else 0
             assert abs(value - stated) <= 0.5 * 10.0**-digits + 1e-9, (dz, stated, value)
+
+
+def test_the_anchors_are_the_docs_neural_swarm2_column():
+    """``ANCHORS_G``, which the lesson prints beside its flights, is docs/downwash.md §4's
+    Neural-Swarm2 column: every separation with a published figure, and only those."""
+    text = (DOCS / "downwash.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| ([0-9.]+) m \|(.*)$", text, re.MULTILINE)
+    printed = [(float(dz), _cells(rest)[0]) for dz, rest in rows]
+    assert tuple((dz, g) for dz, g in printed if not math.isnan(g)) == ANCHORS_G
 
 
 @pytest.mark.parametrize(

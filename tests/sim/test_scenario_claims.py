@@ -191,6 +191,17 @@ def crazyflie_clamp(sc: Scenario, res: Result) -> None:
     assert settled_error(res) < HOLD_M
 
 
+def crazyflie_step(sc: Scenario, res: Result) -> None:
+    """The Crazyflie with the firmware's altitude hold, baseline: a 2 m step in x at
+    t = 1 s from a hover at 1.6 m (where it starts); it holds the new point."""
+    assert sc.airframe.name == "Bitcraze Crazyflie 2.1" and sc.onboard.ki_att > 0.0
+    ref = sc.reference
+    assert sc.controller == "baseline" and isinstance(ref, Steps) and ref.times == (1.0,)
+    assert ref.start[2] == 1.6 and np.allclose(np.subtract(ref.positions[0], ref.start), (2, 0, 0))
+    assert np.allclose(res.x[0, :3], ref.start)
+    assert settled_error(res) < HOLD_M
+
+
 #: scenario name -> (phrases of its description that each check tests, the check)
 CLAIMS: dict[str, tuple[tuple[str, ...], Callable[[Scenario, Result], None]]] = {
     "free-fall": (("Motors and drag off", "tilted", "falls at g without turning"), free_fall),
@@ -224,6 +235,16 @@ CLAIMS: dict[str, tuple[tuple[str, ...], Callable[[Scenario, Result], None]]] = 
             "returns to its hover point",
         ),
         crazyflie_clamp,
+    ),
+    "crazyflie-formation": (
+        (
+            "Crazyflie 2.1",
+            "baseline",
+            "hovers at 1.6 m",
+            "steps 2 m in x at t = 1 s",
+            "holds its new point",
+        ),
+        crazyflie_step,
     ),
     "delivery-baseline": (
         ("60 g package at t = 2 s", "horizontal", "drop it at t = 14 s"),
