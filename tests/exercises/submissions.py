@@ -47,11 +47,8 @@ CASES: dict[str, str] = {
 
 
 def write(folder: Path, names: list[str], template: str = "") -> None:
-    """One sub-folder a submission, ``STUDENT/hover_limits.py``."""
-    for name in names:
-        d = folder / name
-        d.mkdir(parents=True)
-        (d / "hover_limits.py").write_text(CASES[name] or template)
+    """One sub-folder a submission, ``STUDENT/hover_limits.py``, each case under its name."""
+    write_class(folder, {n: n for n in names}, template)
 
 
 def graded_class(
@@ -80,3 +77,23 @@ def graded_class(
     assert main([*argv, "--time-limit", "120"]) == 0
     with book.open() as fh:
         return {r["student"]: r for r in csv.DictReader(fh)}
+
+
+def a_class(size: int) -> dict[str, str]:
+    """``size`` students (at least one of each case): each case once under its own name,
+    then further students handing in the cases again in turn, ``NAME_2``, ``NAME_3``, ...
+    Student name -> the case handed in."""
+    names = list(CASES)
+    out = {n: n for n in names}
+    for k in range(size - len(names)):
+        case = names[k % len(names)]
+        out[f"{case}_{2 + k // len(names)}"] = case
+    return out
+
+
+def write_class(folder: Path, students: dict[str, str], template: str) -> None:
+    """One sub-folder a student, ``STUDENT/hover_limits.py``, holding their case's text."""
+    for student, case in students.items():
+        d = folder / student
+        d.mkdir(parents=True)
+        (d / "hover_limits.py").write_text(CASES[case] or template)

@@ -1,14 +1,17 @@
-"""``l1lab grade``: a folder of generated hover-limits submissions graded with the expected
+"""``l1lab grade``: a class of 30 generated hover-limits submissions graded with the expected
 scores, one process a submission; the gradebook CSV and Gradescope's results.json.
 
-One module-scoped grading run of every case of :mod:`tests.exercises.submissions` (the
-reference solution, each known mistake, a hang, an exit, a crash, a syntax error, an import
-of the reference, a write outside its folder, the untouched template)."""
+One module-scoped grading run of a class (:func:`tests.exercises.submissions.a_class`):
+every case of :mod:`tests.exercises.submissions` (the reference solution, each known
+mistake, a hang, an exit, a crash, a syntax error, an import of the reference, a write
+outside its folder, the untouched template) once under its own name, and further students
+handing the cases in again, who must get the same grades."""
 
 from __future__ import annotations
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -17,6 +20,9 @@ from lab.cli import main
 from lab.exercises.core import parts_of
 from tests.exercises import submissions as S
 
+#: the class's size (the issue's folder of 30 submissions)
+CLASS_SIZE = 30
+STUDENTS = S.a_class(CLASS_SIZE)
 PARTS = [p.name for p in parts_of("hover-limits")]
 FULL = {p.name: p.points for p in parts_of("hover-limits")}
 
@@ -27,7 +33,7 @@ def graded(tmp_path_factory: pytest.TempPathFactory) -> dict:
     template = root / "template.py"
     assert main(["new-exercise", "hover-limits", "--file", str(template)]) == 0
     folder = root / "submissions"
-    S.write(folder, list(S.CASES), template.read_text())
+    S.write_class(folder, STUDENTS, template.read_text())
     book, gs = root / "gradebook.csv", root / "gradescope"
     argv = ["grade", str(folder), "--exercise", "hover-limits", "--csv", str(book),
             "--gradescope", str(gs), "--jobs", "2", "--time-limit", "1.5"]  # fmt: skip
@@ -43,11 +49,27 @@ def scores(row: dict) -> dict[str, float]:
 
 def test_the_gradebook_has_a_row_a_submission_with_every_part(graded: dict) -> None:
     rows = graded["rows"]
-    assert sorted(rows) == sorted(S.CASES)
+    assert len(rows) == CLASS_SIZE and sorted(rows) == sorted(STUDENTS)
     for row in rows.values():
         assert list(row) == ["student", "file", *PARTS, "total", "max_total", "message"]
         assert float(row["total"]) == pytest.approx(sum(scores(row).values()))
         assert float(row["max_total"]) == sum(FULL.values())
+
+
+def test_the_same_file_gets_the_same_grade_wherever_it_sits_in_the_class(graded: dict) -> None:
+    """Each student who handed in a case again scores what its first student did, part by
+    part, with the same message (the process per submission shares nothing); only how long
+    a hanging part was waited for, a wall-clock reading, may differ."""
+    rows = graded["rows"]
+    again = {s: c for s, c in STUDENTS.items() if s != c}
+    assert len(again) == CLASS_SIZE - len(S.CASES) and set(again.values()) == set(S.CASES)
+
+    def said(student: str) -> str:
+        return re.sub(r"no answer after [0-9.]+ s", "no answer after T s", rows[student]["message"])
+
+    for student, case in again.items():
+        assert scores(rows[student]) == scores(rows[case]), student
+        assert said(student) == said(case), student
 
 
 def test_the_reference_solution_scores_full_marks(graded: dict) -> None:
@@ -109,7 +131,7 @@ def test_a_write_outside_its_folder_did_not_happen(graded: dict) -> None:
 
 def test_gradescope_results_per_submission(graded: dict) -> None:
     gs: Path = graded["gradescope"]
-    assert sorted(p.stem for p in gs.glob("*.json")) == sorted(S.CASES)
+    assert sorted(p.stem for p in gs.glob("*.json")) == sorted(STUDENTS)
     for name, row in graded["rows"].items():
         res = json.loads((gs / f"{name}.json").read_text())
         assert res["score"] == pytest.approx(float(row["total"]))
