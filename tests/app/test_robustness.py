@@ -39,7 +39,10 @@ async def inject_failure(app: LabApp, formation: str | None = None) -> dict[str,
         def fail(seconds=None):
             raise RuntimeError("injected failure")
 
-        broken.advance = fail  # this flight raises on its next step
+        # this flight raises on its next step, whichever way it is flown: alone (advance)
+        # or in a fleet's compiled stretch, which sets each flight's stretch up in Python
+        broken.advance = fail
+        broken.stretch = fail
         others = [app.sessions[i] for i in ids[1:]]
         t_others = [s.flight.t for s in others]
         await wait_for(lambda: app.failures >= 1, 30, "the failure to be caught")

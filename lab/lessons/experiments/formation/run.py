@@ -334,8 +334,13 @@ def tables(config: Formation, data: Flown, metrics: dict[str, Any]) -> list[Tabl
     return out
 
 
-def _error_axes(ax: Any, config: Formation, m: dict[str, Any], title: str) -> None:
-    """Each variant's eq. 7.7 error against separation; dotted, with no vehicle above."""
+def _error_axes(
+    ax: Any, config: Formation, m: dict[str, Any], title: str, log: bool = False
+) -> None:
+    """Each variant's eq. 7.7 error against separation; dotted, with no vehicle above (on a
+    log scale with ``log``: errors an order of magnitude apart)."""
+    if log:
+        ax.set_yscale("log")
     for v in config.variants:
         ax.plot(m["separations_m"], m["mean_error_m"][v], "o-", color=color(v), label=label(v))
         ax.axhline(m["mean_error_alone_m"][v], color=color(v), ls=":", lw=1)
@@ -355,7 +360,7 @@ def _crazyflie_figure(config: Formation, m: dict[str, Any]) -> Figure:
     left.set_ylabel("downwash on the lower Crazyflie [g]")
     left.set_ylim(bottom=0.0)
     left.legend()
-    _error_axes(right, config, m, "Two Crazyflies: dotted, no vehicle above")
+    _error_axes(right, config, m, "Two Crazyflies: dotted, no vehicle above", log=True)
     return fig
 
 
