@@ -11,6 +11,7 @@ from lab.lessons.lesson_file import load_lesson
 from lab.lessons.runner import run_lesson
 from lab.model.downwash import ACCURACY
 from lab.model.errors import ParameterError
+from lab.sim.scenario_file import SCENARIO_DIR
 
 VARIANTS = {"baseline", "l1_position", "l1_velocity", "l1_attitude"}
 
@@ -91,4 +92,20 @@ def test_a_crazyflie_pair_it_cannot_fly_is_refused(tmp_path, old, new, match):
     path = tmp_path / "f.md"
     path.write_text(src.replace(old, new, 1))
     with pytest.raises(ParameterError, match=match):
+        load_lesson(str(path))
+
+
+def test_a_crazyflie_pair_too_long_to_fly_is_refused_at_its_separations(tmp_path):
+    """The run's budget counts the Crazyflie pair's flights, at its own scenario's length."""
+    shipped = (SCENARIO_DIR / "crazyflie-formation.toml").read_text()
+    long = shipped.replace("duration = 8.0", "duration = 3600.0", 1)
+    assert long != shipped
+    (tmp_path / "long.toml").write_text(long)
+    src = load_lesson("formation").path.read_text()
+    src = src.replace('crazyflie = "crazyflie-formation"', 'crazyflie = "long.toml"', 1)
+    src = src.replace("crazyflie_separations = [0.3, 0.5, 1.0]",
+                      "crazyflie_separations = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0]", 1)  # fmt: skip
+    path = tmp_path / "f.md"
+    path.write_text(src)
+    with pytest.raises(ParameterError, match=r"crazyflie_separations.*hours of flight"):
         load_lesson(str(path))

@@ -1,7 +1,8 @@
 """Experiment ``formation``: an AR.Drone holding its place below and beside another while the
 upper one steps over it, in its downwash (lab.sim.fleet, docs/downwash.md), flown by the
-baseline and the three L1 architectures at several vertical separations, and a stack of
-three (thesis 8.2: formation flight, disturbances no model names).
+baseline and the three L1 architectures at several vertical separations, a stack of three,
+and the same pairs of Crazyflies beside Neural-Swarm2's published downwash (thesis 8.2:
+formation flight, disturbances no model names).
 
 The package: ``schema`` (the front matter's keys and their checks), ``run`` (compute,
 metrics, tables, figures, notes; :mod:`lab.lessons.experiment`).

@@ -25,7 +25,8 @@ Separations = Annotated[
 
 class Formation(Common):
     """experiment = "formation": a vehicle holding its place below and beside another that
-    steps over it, in its downwash, per controller and vertical separation (eq. 7.7)."""
+    steps over it, in its downwash, per controller and vertical separation (eq. 7.7); with
+    ``crazyflie``, a pair of Crazyflies too."""
 
     experiment: Literal["formation"]
     variants: Annotated[Variants, Field(description="the lower vehicle's controllers")] = [
@@ -105,8 +106,9 @@ def _check_below(config: Formation, key: str, z: float, ground_z: float) -> None
                    f"(the upper one starts at z = {z:g} m)")  # fmt: skip
 
 
-def _check_crazyflie(config: Formation, base: Path | None) -> int:
-    """The Crazyflie pair's scenario and separations; its flights' count (0: no pair)."""
+def _check_crazyflie(config: Formation, base: Path | None) -> float:
+    """The Crazyflie pair's scenario and separations; the vehicle seconds it flies per
+    variant (a pair per separation, one flight alone; 0: no pair) [s]."""
     try:
         cf = crazyflie_scenario(config, base)
     except ParameterError as exc:
@@ -116,7 +118,7 @@ def _check_crazyflie(config: Formation, base: Path | None) -> int:
     z = float(cf.reference.initial_position()[2])
     for key in ("crazyflie_separations", "quick_crazyflie_separations"):
         _check_below(config, key, z, cf.volume.ground_z)
-    return len(config.crazyflie_separations) + 1
+    return cf.duration * (2 * len(config.crazyflie_separations) + 1)
 
 
 def check(config: Formation, base: Path | None, scenarios: dict[str, Scenario]) -> None:
@@ -129,6 +131,8 @@ def check(config: Formation, base: Path | None, scenarios: dict[str, Scenario]) 
         why = f"puts the stack's bottom vehicle below 0.2 m above the ground (z = {z:g} m)"
         refuse(("stack_separation",), config.stack_separation, why)
     n = len(config.variants)
-    pairs = 2 * len(config.separations) + 1 + 3 + 2 * _check_crazyflie(config, base)
-    flown = sc.duration * n * pairs
-    budget(("separations",), config.separations, flown, flown)
+    ardrones = sc.duration * (2 * len(config.separations) + 1 + 3)  # pairs, alone, stack
+    crazyflies = _check_crazyflie(config, base)
+    flown = n * (ardrones + crazyflies)
+    key = "crazyflie_separations" if crazyflies > ardrones else "separations"
+    budget((key,), getattr(config, key), flown, flown)
