@@ -3,7 +3,7 @@
 #   make serve        set up, then launch the lab in the browser (http://127.0.0.1:8080)
 #   make test         set up (Python packages and Debian's chromium), then lint, type-check and
 #                     run the tests CI runs: all but those marked slow (a fresh clone on
-#                     2 cores, quiet: 9.5 min in all, 6.4 min of it pytest)
+#                     2 cores, quiet: 9.5-10.6 min in all, 6.4-7.3 of it pytest)
 #   make test-all     the same, then the slow tier too: browser sequences of a class, two pages
 #                     at once, soak and thirty clients, JupyterHub, the installed wheel, the
 #                     cflib flights, ten-seed studies (about 8 min more on 2 cores)
