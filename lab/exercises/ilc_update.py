@@ -51,9 +51,9 @@ RTOL, COST_RTOL = 1e-8, 1e-7
 BOUND = 0.05
 
 
-@functools.cache
-def _learner() -> Any:
-    """The lab's learner: the x axis's L1 reference model of the ILC lesson (docs/ilc.md §4)."""
+def new_learner() -> Any:
+    """A new learner of the lab's: the x axis's L1 reference model of the ILC lesson
+    (docs/ilc.md §4), nothing learned yet."""
     from lab.control.architectures import L1Config, default_axes
     from lab.control.ilc import ILCParams, LiftedILC
     from lab.control.ilc_models import l1_reference_model
@@ -65,9 +65,18 @@ def _learner() -> Any:
 
 
 @functools.cache
+def _learner() -> Any:
+    """The lab's learner, made once and only read (its parameters and matrices): graders on
+    threads of one process share it, so nothing learns with it (:func:`_record` learns with
+    a learner of its own)."""
+    return new_learner()
+
+
+@functools.cache
 def _record() -> tuple[dict[str, Any], ...]:
-    """The learner's state before and after each recorded iteration (x axis)."""
-    ilc = _learner()
+    """The learner's state before and after each recorded iteration (x axis), learned by a
+    learner of its own: two graders recording at once must not learn with one."""
+    ilc = new_learner()
     prm = ilc.params
     F = ilc.lifted(0)
     rng = np.random.default_rng(74)

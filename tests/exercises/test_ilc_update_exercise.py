@@ -71,3 +71,39 @@ def test_the_record_is_the_labs_learner_and_the_bound_is_active() -> None:
         assert np.max(np.abs(best)) <= E.BOUND * (1 + 1e-9)
         clipped = np.clip(r["du_next"], -E.BOUND, E.BOUND)
         assert E.cost(sample, best) <= E.cost(sample, clipped)
+
+
+RACE = """
+import sys, threading
+import numpy as np
+from lab.exercises import ilc_update as E
+alone = E._record.__wrapped__()
+sys.setswitchinterval(1e-6)  # switch threads often, as a loaded machine does
+made = []
+for _ in range(10):
+    start = threading.Barrier(4)
+    def record():
+        start.wait()
+        made.append(E._record.__wrapped__())
+    threads = [threading.Thread(target=record) for _ in range(4)]
+    [t.start() for t in threads]
+    [t.join() for t in threads]
+differ = sum(any(not np.array_equal(r[j][k], alone[j][k]) for j in range(len(alone))
+                 for k in alone[j]) for r in made)
+print(len(made), differ)
+"""
+
+
+def test_the_record_is_the_same_when_graders_make_it_at_once() -> None:
+    """``l1lab grade`` grades submissions on threads of one process, so the recorded
+    iterations may be made by several at once: each must get the record a lone grader
+    gets. They once shared the cached learner, and a class's reference solution lost points
+    when two recordings interleaved. Run as its own process: in pytest's the threads did not
+    interleave enough to show it."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", RACE], capture_output=True, text=True, check=True, timeout=300
+    ).stdout.split()
+    assert out == ["40", "0"], f"{out[1]} of {out[0]} records made at once differ"
